@@ -1,0 +1,35 @@
+# Set-up-free entry points: `make demo` runs the main job on the default case, `make test` the tests.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+APT_PACKAGES := openfoam liggghts
+
+.PHONY: setup demo test clean
+
+setup: $(STAMP) system-packages
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+# OpenFOAM and LIGGGHTS come from Debian; install them only when missing.
+system-packages:
+	@missing=""; \
+	for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; \
+	fi
+
+demo: setup
+	$(BIN)/saltation hops --case cases/lee_hsu_run4 --hops 20 --seed 1 --out results/lee_hsu_run4
+
+test: setup
+	$(BIN)/python -m pytest -q
+
+clean:
+	rm -rf results .pytest_cache
