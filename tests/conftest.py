@@ -1,0 +1,31 @@
+"""Shared test fixtures: programs that tests need, and where they may (not) skip."""
+from __future__ import annotations
+
+import os
+import shutil
+
+import pytest
+
+
+def require_program(name: str, debian_package: str) -> str:
+    """Path of ``name``; skip when missing on a developer machine, fail when missing in CI."""
+    path = shutil.which(name)
+    if path is None:
+        message = f"{name} not found (Debian package {debian_package})"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message + ": in CI OpenFOAM/LIGGGHTS tests never skip")
+        pytest.skip(message)
+    return path
+
+
+@pytest.fixture
+def liggghts_binary() -> str:
+    """The LIGGGHTS executable (tests marked ``liggghts``)."""
+    return require_program("liggghts", "liggghts")
+
+
+@pytest.fixture
+def openfoam_binaries() -> str:
+    """Directory holding the OpenFOAM v1912 binaries (tests marked ``openfoam``)."""
+    path = require_program("boundaryFoam", "openfoam")
+    return os.path.dirname(path)
