@@ -1,0 +1,47 @@
+"""Bed models: what happens to a grain when it meets the bed. Registry by name.
+
+``flat``: a plane bed with normal restitution e and Coulomb friction f (the friction impulse
+f (1+e)|v_n| opposes the streamwise velocity and never reverses it).
+``splash``: the seed's stochastic bed-grain collision (``splash.SplashBed``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .bed_response import Rebound
+from .errors import InputError
+
+
+class FlatBed:
+    """Rebound off a flat bed: v' = -e v, u' = u - sign(u) min(|u|, f (1+e) |v|)."""
+
+    name = "flat"
+
+    def __init__(self, restitution: float, friction: float, **_unused):
+        self.e, self.f = restitution, friction
+
+    def rebound(self, v_impact: np.ndarray, rng: np.random.Generator) -> Rebound:
+        """Velocity (m/s) after the impact; ``rng`` is unused (deterministic)."""
+        u, v = float(v_impact[0]), float(v_impact[1])
+        slip = min(abs(u), self.f * (1.0 + self.e) * abs(v))
+        return Rebound(velocity=np.array([u - math.copysign(slip, u), -self.e * v]), alpha=None)
+
+
+def _splash_class():
+    from .splash import SplashBed
+    return SplashBed
+
+
+BED_MODELS = {"flat": lambda: FlatBed, "splash": _splash_class}
+
+
+def make_bed(scene):
+    """The scene's bed model, built from the ``[bed]`` section."""
+    cfg = dict(scene.bed)
+    name = cfg.pop("model")
+    if name not in BED_MODELS:
+        raise InputError("bed.model", f"unknown bed model {name!r} (valid: {', '.join(BED_MODELS)})")
+    cfg.pop("contact_height_D")
+    return BED_MODELS[name]()(**cfg)

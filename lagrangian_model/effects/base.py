@@ -1,0 +1,48 @@
+"""The contract every effect (force) follows.
+
+An effect is built from a scene and contributes, per unit grain volume,
+
+    F = (Su_x, Su_y) + Sp * (u_f - u_p)        [N/m^3]
+
+with an explicit part ``Su`` and an implicit coefficient ``Sp`` (kg m^-3 s^-1, after
+OpenFOAM's lagrangian force models), so a stiff-safe integrator can treat drag exactly.
+An effect may also add to the effective mass per volume (added mass) and may own extra
+state components (``n_states``: Basset history, spin, turbulent fluctuation), which stay
+out of the others' way.
+
+The compiled kernel has the signature::
+
+    kernel(prof, pprof, t, s, uf, dudy, p, k) -> (su_x, su_y, sp)
+
+``prof(y, pprof) -> (U, dU/dy)`` is the flow profile kernel, ``s`` the state
+``[x, y, u, v, ...]`` (m, m/s), ``uf, dudy`` the fluid velocity and its gradient at the
+grain centre, ``p`` the scene's parameter array and ``k`` the offset of this effect's
+parameters in it. Only effects a scene names are compiled into its right-hand side.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Effect:
+    """Base class. Subclasses set ``name``, ``kernel`` and override the methods they need."""
+
+    name = "effect"
+    kernel = None          # compiled kernel (staticmethod), None = contributes no force
+    n_states = 0           # extra state components owned by this effect
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.options = scene.effect_options(self.name)
+
+    def parameters(self) -> np.ndarray:
+        """This effect's block of the parameter array (SI units)."""
+        return np.zeros(0)
+
+    def added_mass_per_volume(self) -> float:
+        """Contribution to the effective mass per unit grain volume, kg/m^3."""
+        return 0.0
+
+    def variant(self) -> str:
+        """Which compiled kernel variant this effect uses (e.g. the drag law)."""
+        return ""

@@ -1,0 +1,50 @@
+"""Drag (seed eq. 9): F = 3/4 C_D rho |u_r| u_r / D per unit volume, fully implicit (Sp only)."""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..drag_laws import DRAG_LAWS
+from ..errors import InputError
+from .base import Effect
+
+
+def _make_kernel(cd_re):
+    @numba.njit
+    def drag_kernel(prof, pprof, t, s, uf, dudy, p, k):
+        rho, d, nu = p[k], p[k + 1], p[k + 2]
+        urx = uf - s[2]
+        ury = -s[3]
+        re = math.sqrt(urx * urx + ury * ury) * d / nu
+        # 3/4 C_D rho |u_r| / D  ==  3/4 (C_D Re) rho nu / D^2: finite as Re -> 0
+        return 0.0, 0.0, 0.75 * cd_re(re) * rho * nu / (d * d)
+    return drag_kernel
+
+
+KERNELS = {law: _make_kernel(func) for law, func in DRAG_LAWS.items()}
+
+
+class Drag(Effect):
+    """Drag from a named C_D(Re_p) correlation (``effects.drag.law``)."""
+
+    name = "drag"
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        law = self.options["law"]
+        if law not in KERNELS:
+            raise InputError("effects.drag.law", f"unknown drag law {law!r} (valid: {', '.join(KERNELS)})")
+        self.kernel = KERNELS[law]
+
+    def variant(self) -> str:
+        return self.options["law"]
+
+    @staticmethod
+    def kernel_for(law: str):
+        """The compiled kernel of one drag law (used by the generated right-hand side)."""
+        return KERNELS[law]
+
+    def parameters(self) -> np.ndarray:
+        return np.array([self.scene.fluid["density"], self.scene.grain["diameter"], self.scene.fluid["viscosity"]])

@@ -1,0 +1,69 @@
+"""Successive hops of one grain: integrate to the bed, ask the bed model for the rebound, repeat.
+
+The first hop starts from the scene's initial condition; statistics are taken over the
+hops that follow it (each launched by a bed collision, or by a fresh start after a
+deposition), so the artificial launch does not bias continuous-saltation numbers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bed import make_bed
+from .hop import Hop
+
+
+@dataclass
+class HopSequence:
+    """The hops of one grain (the first one included) and the number of depositions."""
+
+    hops: list[Hop]
+    deposits: int = 0
+    resamples: int = 0
+    alphas: list = field(default_factory=list)
+
+    def statistics(self, ustar: float) -> dict:
+        """Mean and standard deviation of length/D, height/D, duration (s), velocity/U* after hop 1."""
+        later = self.hops[1:]
+        d = later[0].diameter_m if later else 1.0
+
+        def stat(values):
+            a = np.asarray(values, dtype=float)
+            return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if len(a) > 1 else 0.0}
+
+        return {
+            "hops": len(later),
+            "length_D": stat([h.length_m / d for h in later]),
+            "height_D": stat([h.height_m / d for h in later]),
+            "duration_s": stat([h.duration_s for h in later]),
+            "velocity_ustar": stat([h.mean_velocity / ustar for h in later]),
+            "impact_angle_deg": stat([h.impact_angle_deg for h in later]),
+            "deposits": self.deposits,
+            "deposition_rate": self.deposits / max(len(later), 1),
+            "first_hop": self.hops[0].as_dict(),
+        }
+
+
+def run_hops(model, n_hops: int, rng: np.random.Generator, record: bool = False, progress=None) -> HopSequence:
+    """``n_hops`` hops after the first one; ``progress(i)`` is called after each hop if given."""
+    bed = make_bed(model.scene)
+    start = model.initial_state()
+    seq = HopSequence(hops=[])
+    state = start
+    for i in range(n_hops + 1):
+        hop = model.hop(state, record=record)
+        seq.hops.append(hop)
+        rebound = bed.rebound(hop.impact[2:4], rng)
+        seq.resamples += rebound.resampled
+        if rebound.alpha is not None:
+            seq.alphas.append(rebound.alpha)
+        if rebound.velocity is None:
+            seq.deposits += 1
+            state = start.copy()
+            state[0] = hop.impact[0]
+        else:
+            state = np.array([hop.impact[0], model.y_contact, rebound.velocity[0], rebound.velocity[1]])
+        if progress is not None:
+            progress(i)
+    return seq

@@ -1,0 +1,59 @@
+"""Integrators behind one interface: compiled hop driver + per-method start/step/dense.
+
+``INTEGRATORS`` maps a name to an :class:`Integrator`; each declares its order and whether
+it adapts its step. The scipy backend (``scipy_rk45``, ``scipy_lsoda``) lives in
+``scipy_backend`` and is the trusted reference for tests and benchmarks.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import core
+from .dopri5 import dopri5_dense, dopri5_start, dopri5_step
+from .exponential import exponential_dense, exponential_start, exponential_step
+from .rk4 import rk4_dense, rk4_start, rk4_step
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """A compiled method: its kernels, order (of the propagated solution) and step control."""
+
+    name: str
+    order: int
+    adaptive: bool
+    start: object
+    step: object
+    dense: object
+    error_order: int  # order of the embedded error estimate's leading term minus one
+
+    def config(self, rtol: float, atol_pos: float, atol_vel: float, dt: float, dt_min: float,
+               t_max: float, y_contact: float, h_max: float = np.inf, adaptive: bool | None = None) -> np.ndarray:
+        """The cfg array of the compiled driver (see ``core``); SI units."""
+        cfg = np.zeros(core.N_CFG)
+        cfg[core.RTOL], cfg[core.ATOL_POS], cfg[core.ATOL_VEL] = rtol, atol_pos, atol_vel
+        cfg[core.DT], cfg[core.DT_MIN], cfg[core.T_MAX] = dt, dt_min, t_max
+        cfg[core.Y_CONTACT], cfg[core.H_MAX] = y_contact, h_max
+        cfg[core.ERR_EXPONENT] = 1.0 / (self.error_order + 1)
+        cfg[core.ADAPTIVE] = float(self.adaptive if adaptive is None else adaptive)
+        return cfg
+
+    def hop(self, split, p, s0, cfg, traj_rows: int = 0):
+        """One hop from s0; returns (result row, trajectory array rows t,x,y,u,v)."""
+        traj = np.zeros((traj_rows, 5))
+        res = core.drive_hop(self.start, self.step, self.dense, split, p, np.asarray(s0, float), cfg, traj)
+        return res, traj[: int(res[core.R_NTRAJ])]
+
+    def ensemble(self, split, p, states, cfg) -> np.ndarray:
+        """First hops of many grains in one compiled call: one result row per state."""
+        return core.drive_ensemble(self.start, self.step, self.dense, split, p,
+                                   np.ascontiguousarray(states, dtype=float), cfg)
+
+
+INTEGRATORS = {
+    "rk4": Integrator("rk4", 4, False, rk4_start, rk4_step, rk4_dense, 4),
+    "dopri5": Integrator("dopri5", 5, True, dopri5_start, dopri5_step, dopri5_dense, 4),
+    "exponential": Integrator("exponential", 2, True, exponential_start, exponential_step, exponential_dense, 1),
+}
+SCIPY_METHODS = {"scipy_rk45": "RK45", "scipy_lsoda": "LSODA"}

@@ -1,0 +1,78 @@
+"""Adaptive Dormand-Prince 5(4) with FSAL and its quartic continuous extension.
+
+Coefficients: Dormand & Prince (1980); dense output: Shampine (1986), as tabulated in
+Hairer, Norsett & Wanner, Solving ODEs I, sec. II.6.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .core import N_STATE, derivative, error_norm
+
+C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+A = np.array([
+    [0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+])
+B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+# dense output: y(t + theta h) = y + h sum_i K_i (P[i] . [theta, theta^2, theta^3, theta^4])
+P = np.array([
+    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0, 0, 0, 0],
+    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+
+
+@numba.njit
+def dopri5_start(split, p, t, s, f, work):
+    derivative(split, p, t, s, f)
+
+
+@numba.njit
+def dopri5_step(split, p, t, s, f, h, work, cfg):
+    # stages K1..K7 in work[4:11]; K1 = f
+    work[4][:] = f
+    y = work[0]
+    for stage in range(1, 6):
+        for i in range(N_STATE):
+            acc = 0.0
+            for j in range(stage):
+                acc += A[stage, j] * work[4 + j][i]
+            y[i] = s[i] + h * acc
+        derivative(split, p, t + C[stage] * h, y, work[4 + stage])
+    for i in range(N_STATE):
+        acc = 0.0
+        for j in range(6):
+            acc += B[j] * work[4 + j][i]
+        y[i] = s[i] + h * acc
+    derivative(split, p, t + h, y, work[10])
+    work[1][:] = work[10]
+    err = np.empty(N_STATE)
+    for i in range(N_STATE):
+        acc = 0.0
+        for j in range(7):
+            acc += E[j] * work[4 + j][i]
+        err[i] = h * acc
+    return error_norm(err, s, y, cfg), 6
+
+
+@numba.njit(cache=True)
+def dopri5_dense(s, f, work, h, theta, out):
+    t2 = theta * theta
+    powers = (theta, t2, t2 * theta, t2 * t2)
+    for i in range(N_STATE):
+        acc = 0.0
+        for j in range(7):
+            b = P[j, 0] * powers[0] + P[j, 1] * powers[1] + P[j, 2] * powers[2] + P[j, 3] * powers[3]
+            acc += b * work[4 + j][i]
+        out[i] = s[i] + h * acc

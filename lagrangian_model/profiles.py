@@ -1,0 +1,133 @@
+"""Mean flow profiles U(y) behind one interface: a compiled kernel plus its parameter array.
+
+Every profile gives ``kernel(y, params) -> (U, dU/dy)`` (m/s, 1/s) callable from compiled
+code, and ``velocity(y)`` for numpy arrays. y is measured from the theoretical bed (m).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from .errors import InputError
+
+
+@numba.njit(cache=True)
+def loglaw_kernel(y, p):
+    """Log law (seed eq. 14) U = U*/kappa ln(y/y0), 0 for y <= y0, held at U(H) above the depth.
+
+    p = [U*, kappa, y0, H].
+    """
+    ustar, kappa, y0, depth = p[0], p[1], p[2], p[3]
+    if y <= y0:
+        return 0.0, 0.0
+    if y >= depth:
+        return ustar / kappa * math.log(depth / y0), 0.0
+    return ustar / kappa * math.log(y / y0), ustar / (kappa * y)
+
+
+@numba.njit(cache=True)
+def tabulated_kernel(y, p):
+    """Monotone piecewise-cubic (PCHIP) table with a log-law continuation below its first point.
+
+    p = [n, y0, y_1..y_n, then 4 (n-1) cubic coefficients by interval]. Below y_1:
+    U = U_1 ln(y/y0)/ln(y_1/y0) (a log law with origin y0 through the first point);
+    above y_n: U_n.
+    """
+    n = int(p[0])
+    y0 = p[1]
+    ys = p[2:2 + n]
+    coeffs = p[2 + n:]
+    if y <= y0:
+        return 0.0, 0.0
+    if y < ys[0]:
+        u1 = coeffs[3]
+        scale = u1 / math.log(ys[0] / y0)
+        return scale * math.log(y / y0), scale / y
+    if y >= ys[n - 1]:
+        c = coeffs[4 * (n - 2):4 * (n - 1)]
+        dx = ys[n - 1] - ys[n - 2]
+        return ((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3], 0.0
+    i = np.searchsorted(ys, y, side="right") - 1
+    c = coeffs[4 * i:4 * i + 4]
+    dx = y - ys[i]
+    u = ((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3]
+    dudy = (3.0 * c[0] * dx + 2.0 * c[1]) * dx + c[2]
+    return u, dudy
+
+
+class Profile:
+    """Base: a kernel, its parameters, and numpy evaluation."""
+
+    kernel = None
+    name = "profile"
+
+    def __init__(self, params: np.ndarray):
+        self.params = np.ascontiguousarray(params, dtype=np.float64)
+
+    def velocity(self, y) -> np.ndarray:
+        """U(y) in m/s for an array of heights y (m)."""
+        y = np.atleast_1d(np.asarray(y, dtype=float))
+        return np.array([self.kernel(v, self.params)[0] for v in y])
+
+    def gradient(self, y) -> np.ndarray:
+        """dU/dy in 1/s for an array of heights y (m)."""
+        y = np.atleast_1d(np.asarray(y, dtype=float))
+        return np.array([self.kernel(v, self.params)[1] for v in y])
+
+
+class LogLawProfile(Profile):
+    """U = U*/kappa ln(y/y0), y0 = k_e exp(-kappa B) (seed eq. 14)."""
+
+    kernel = staticmethod(loglaw_kernel)
+    name = "loglaw"
+
+    def __init__(self, ustar: float, kappa: float, y0: float, depth: float = math.inf):
+        self.ustar, self.kappa, self.y0, self.depth = ustar, kappa, y0, depth
+        super().__init__(np.array([ustar, kappa, y0, depth]))
+
+    @classmethod
+    def from_roughness(cls, ustar: float, roughness: float, kappa: float = 0.41, B: float = 8.5,
+                       depth: float = math.inf) -> "LogLawProfile":
+        """Log law from k_e (m) and B: y0 = k_e exp(-kappa B)."""
+        return cls(ustar, kappa, roughness * math.exp(-kappa * B), depth)
+
+
+class TabulatedProfile(Profile):
+    """Profile from (y, U) points (cell centres), monotone cubic interpolation (PCHIP)."""
+
+    kernel = staticmethod(tabulated_kernel)
+    name = "table"
+
+    def __init__(self, y, u, y0: float):
+        from scipy.interpolate import PchipInterpolator
+
+        y = np.asarray(y, dtype=float)
+        u = np.asarray(u, dtype=float)
+        if y.ndim != 1 or y.shape != u.shape or len(y) < 3:
+            raise InputError("flow.table", "needs at least 3 (y, U) points of equal count")
+        if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
+            raise InputError("flow.table", "contains non-finite values")
+        if np.any(np.diff(y) <= 0):
+            raise InputError("flow.table", "y must be strictly increasing")
+        if not 0 < y0 < y[0]:
+            raise InputError("flow.table", f"y0 = {y0} must lie in (0, first point {y[0]}) m")
+        if u[0] <= 0:
+            raise InputError("flow.table", "U at the first point must be > 0")
+        self.y, self.u, self.y0 = y, u, y0
+        coeffs = PchipInterpolator(y, u).c.T.ravel()  # (n-1) intervals x 4 coefficients
+        super().__init__(np.concatenate([[len(y), y0], y, coeffs]))
+
+    @classmethod
+    def from_csv(cls, path: str | Path, y0: float) -> "TabulatedProfile":
+        """Read a ``y_m,U_m_s`` CSV file (header line, ascending y)."""
+        path = Path(path)
+        try:
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        except (OSError, ValueError) as exc:
+            raise InputError("flow.table", f"cannot read {path}: {exc}") from None
+        if data.shape[1] < 2:
+            raise InputError("flow.table", f"{path} needs columns y_m,U_m_s")
+        return cls(data[:, 0], data[:, 1], y0)

@@ -1,0 +1,35 @@
+"""``saltation hop``: the first hop from the initial condition."""
+from __future__ import annotations
+
+from lagrangian_model.threshold import transport_stage
+from scripts.scene_options import add_scene_arguments, model_from_args
+from scripts.tables import format_table
+
+HELP = "first hop of a grain from the scene's initial condition"
+
+
+def add_arguments(parser) -> None:
+    add_scene_arguments(parser)
+
+
+def run(args) -> dict:
+    model = model_from_args(args)
+    hop = model.hop()
+    result = hop.as_dict()
+    result["effects"] = list(model.scene.effect_names)
+    result["integrator"] = model.method
+    result["transport"] = transport_stage(model.scene)
+    return result
+
+
+def render(r: dict) -> str:
+    rows = [
+        ("length", f"{r['length_m'] * 1e3:.3f} mm", f"{r['length_D']:.2f} D"),
+        ("height", f"{r['height_m'] * 1e3:.3f} mm", f"{r['height_D']:.3f} D"),
+        ("duration", f"{r['duration_s']:.4f} s", ""),
+        ("mean velocity", f"{r['mean_velocity_m_s']:.4f} m/s", ""),
+        ("impact", f"{r['impact_speed_m_s']:.4f} m/s", f"{r['impact_angle_deg']:.2f} deg below horizontal"),
+        ("U*/U*c", f"{r['transport']['ustar_ratio']:.3f}", ""),
+        ("RHS evaluations", str(r["n_rhs"]), f"{r['integrator']}"),
+    ]
+    return f"first hop ({', '.join(r['effects'])})\n" + format_table(("quantity", "value", ""), rows)
