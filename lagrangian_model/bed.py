@@ -15,7 +15,10 @@ from .errors import InputError
 
 
 class FlatBed:
-    """Rebound off a flat bed: v' = -e v, u' = u - sign(u) min(|u|, f (1+e) |v|)."""
+    """Rebound off a flat bed: v' = -e v, u' = u - sign(u) min(|u|, f (1+e) |v|).
+
+    A rebound without upward velocity (e = 0, or a grazing impact with v = 0) is a deposition.
+    """
 
     name = "flat"
 
@@ -26,6 +29,8 @@ class FlatBed:
         """Velocity (m/s) after the impact; ``rng`` is unused (deterministic)."""
         u, v = float(v_impact[0]), float(v_impact[1])
         slip = min(abs(u), self.f * (1.0 + self.e) * abs(v))
+        if -self.e * v <= 0.0:
+            return Rebound(velocity=None, alpha=None)
         return Rebound(velocity=np.array([u - math.copysign(slip, u), -self.e * v]), alpha=None)
 
 

@@ -40,6 +40,7 @@ class SaltationModel:
             valid = ", ".join(list(INTEGRATORS) + list(SCIPY_METHODS))
             raise InputError("integrator.method", f"unknown method {self.method!r} (valid: {valid})")
         self.y_contact = scene.bed["contact_height_D"] * self.diameter
+        self._configs: dict = {}
 
     # --- set-up -------------------------------------------------------------------------
     def initial_state(self) -> np.ndarray:
@@ -81,7 +82,10 @@ class SaltationModel:
         if record and h_max == math.inf:
             # enough recorded points for a smooth plot: steps of at most 0.02 D/U*
             h_max = 0.02 * self.diameter / self.scene.flow["ustar"]
-        cfg = self.config(method, rtol, dt, h_max, adaptive)
+        key = (method, rtol, dt, h_max, adaptive)
+        cfg = self._configs.get(key)
+        if cfg is None:
+            cfg = self._configs[key] = self.config(method, rtol, dt, h_max, adaptive)
         rows = 20000 if record else 0
         res, traj = INTEGRATORS[method].hop(self.split, self.params, state, cfg, rows)
         self._raise_on_failure(res, method)

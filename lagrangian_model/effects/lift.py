@@ -1,8 +1,14 @@
 """Shear lift (seed eq. 10/27): 3/4 C_L rho/D [(u_r^2)_top - (u_r^2)_bottom] e_L per unit volume.
 
-The relative velocities are taken at y +- D/2. e_L is u_r turned by +90 degrees,
-(-u_r,y, u_r,x)/|u_r|, whose bed-normal component is (u_f - u_s)/|u_r| as in seed eq. 27.
-|u_r| is regularised by a 1e-9 m/s floor so the direction stays finite as u_r -> 0.
+The relative velocities are taken at y +- D/2. The direction e_L (``effects.lift.direction``):
+
+- ``relative_normal`` (the seed, eq. 27): u_r turned by +90 degrees, (-u_r,y, u_r,x)/|u_r|,
+  whose bed-normal component is (u_f - u_s)/|u_r|. For a grain *faster* than the fluid it
+  points down, so a bracket that is negative there (the faster fluid above is slower
+  relative to the grain than the slower fluid below) gives an *upward* force: a leading
+  grain can hover in shear. |u_r| is floored at 1e-9 m/s so e_L stays finite.
+- ``bed_normal`` (Wiberg & Smith 1985): e_L = +y; the sign of the bracket alone decides, as
+  Bernoulli's pressure difference does.
 """
 from __future__ import annotations
 
@@ -11,29 +17,58 @@ import math
 import numba
 import numpy as np
 
+from ..errors import InputError
 from .base import Effect
 
 _UR_FLOOR = 1e-9  # m/s
 
 
-@numba.njit(cache=True)
-def lift_kernel(prof, pprof, t, s, uf, dudy, p, k):
+@numba.njit(cache=True, inline="always")
+def _magnitude(prof, pprof, s, p, k):
     rho, d, cl = p[k], p[k + 1], p[k + 2]
     u = s[2]
-    v = s[3]
     u_top = prof(s[1] + 0.5 * d, pprof)[0]
     u_bot = prof(s[1] - 0.5 * d, pprof)[0]
-    magnitude = 0.75 * cl * rho / d * ((u_top - u) ** 2 - (u_bot - u) ** 2)
-    urx = uf - u
+    return 0.75 * cl * rho / d * ((u_top - u) ** 2 - (u_bot - u) ** 2)
+
+
+@numba.njit(inline="always")
+def lift_relative_normal(prof, pprof, t, s, uf, dudy, p, k):
+    magnitude = _magnitude(prof, pprof, s, p, k)
+    urx = uf - s[2]
+    v = s[3]
     norm = math.sqrt(urx * urx + v * v + _UR_FLOOR * _UR_FLOOR)
     return magnitude * v / norm, magnitude * urx / norm, 0.0
 
 
+@numba.njit(inline="always")
+def lift_bed_normal(prof, pprof, t, s, uf, dudy, p, k):
+    return 0.0, _magnitude(prof, pprof, s, p, k), 0.0
+
+
+KERNELS = {"relative_normal": lift_relative_normal, "bed_normal": lift_bed_normal}
+
+
 class Lift(Effect):
-    """Shear lift with coefficient ``effects.lift.coefficient``."""
+    """Shear lift with coefficient ``effects.lift.coefficient`` and direction ``effects.lift.direction``."""
 
     name = "lift"
-    kernel = staticmethod(lift_kernel)
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        direction = self.options["direction"]
+        if direction not in KERNELS:
+            raise InputError("effects.lift.direction",
+                             f"unknown direction {direction!r} (valid: {', '.join(KERNELS)})")
+        self.kernel = KERNELS[direction]
+
+    def variant(self) -> str:
+        return self.options["direction"]
+
+    @staticmethod
+    def kernel_for(direction: str):
+        """The compiled kernel for one lift direction (used by the generated right-hand side)."""
+        return KERNELS[direction]
 
     def parameters(self) -> np.ndarray:
         return np.array([self.scene.fluid["density"], self.scene.grain["diameter"], self.options["coefficient"]])

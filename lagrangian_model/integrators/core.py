@@ -27,7 +27,8 @@ N_CFG = 10
 (R_STATUS, R_T, R_X, R_Y, R_U, R_V, R_YMAX, R_TYMAX, R_NFEV, R_NACC, R_NREJ, R_NTRAJ) = range(12)
 N_RESULT = 12
 # status codes
-OK, T_MAX_REACHED, STEP_TOO_SMALL, NON_FINITE, STARTS_IN_BED = range(5)
+OK, T_MAX_REACHED, STEP_TOO_SMALL, NON_FINITE, STARTS_IN_BED, UNSTABLE_STEP, TOO_FEW_STEPS = range(7)
+MIN_FIXED_STEPS = 10  # a fixed-step hop resolved by fewer steps is rejected as inaccurate
 STATUS_TEXT = {
     OK: "ok",
     T_MAX_REACHED: "no bed contact within integrator.t_max: the grain stays in suspension "
@@ -37,19 +38,24 @@ STATUS_TEXT = {
     NON_FINITE: "the state became non-finite (use integrator.method = 'exponential' or an adaptive method)",
     STARTS_IN_BED: "the grain starts at or below the bed-contact height moving down "
                    "(raise initial.height_D or make initial.v_ustar > 0)",
+    UNSTABLE_STEP: "integrator.dt times the drag relaxation rate exceeds the method's stability limit "
+                   "(lower integrator.dt or use integrator.method = 'exponential')",
+    TOO_FEW_STEPS: f"the hop was resolved by fewer than {MIN_FIXED_STEPS} fixed steps "
+                   "(lower integrator.dt or use an adaptive method)",
 }
-N_WORK_ROWS = 11
+N_WORK_ROWS = 12  # row 11: scratch for the error estimate
 N_STATE = 4
 
 
-@numba.njit
+@numba.njit(inline="always")
 def derivative(split, p, t, s, out):
-    """ds/dt = [u, v, ax + beta (uf - u), ay - beta v]."""
+    """ds/dt = [u, v, ax + beta (uf - u), ay - beta v]; returns the relaxation rate beta (1/s)."""
     ax, ay, beta, uf = split(t, s, p)
     out[0] = s[2]
     out[1] = s[3]
     out[2] = ax + beta * (uf - s[2])
     out[3] = ay - beta * s[3]
+    return beta
 
 
 @numba.njit(cache=True)
@@ -142,6 +148,7 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
     if not armed and s[3] <= 0.0:
         status = STARTS_IN_BED
     h = cfg[DT]
+    just_rejected = False
     while status == OK:
         if t >= cfg[T_MAX]:
             status = T_MAX_REACHED
@@ -150,6 +157,9 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
             h = min(h, cfg[H_MAX], cfg[T_MAX] - t + cfg[DT_MIN])
         err, n = step(split, p, t, s, f, h, work, cfg)
         nfev += n
+        if err < 0.0:
+            status = UNSTABLE_STEP
+            break
         s_new = work[0]
         if not (_finite(s_new) and math.isfinite(err)):
             if adaptive and h > cfg[DT_MIN]:
@@ -160,6 +170,7 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
             break
         if adaptive and err > 1.0:
             nrej += 1
+            just_rejected = True
             h *= max(0.2, 0.9 * err ** (-cfg[ERR_EXPONENT]))
             if h < cfg[DT_MIN]:
                 status = STEP_TOO_SMALL
@@ -176,6 +187,9 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
             ymax = s_new[1]
             tymax = t + h
         if armed and s_new[1] <= y_c:
+            if not adaptive and nacc < MIN_FIXED_STEPS:
+                status = TOO_FEW_STEPS
+                break
             th = _locate(dense, s, f, work, h, 1, y_c, tmp)
             dense(s, f, work, h, th, tmp)
             t += th * h
@@ -197,10 +211,13 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
             traj[ntraj, 1:] = s
             ntraj += 1
         if adaptive:
+            # no growth right after a rejection (Hairer, Norsett & Wanner, sec. II.4)
+            grow = 1.0 if just_rejected else 5.0
+            just_rejected = False
             if err > 0.0:
-                h *= min(5.0, 0.9 * err ** (-cfg[ERR_EXPONENT]))
+                h *= min(grow, 0.9 * err ** (-cfg[ERR_EXPONENT]))
             else:
-                h *= 5.0
+                h *= grow
     res[R_STATUS] = status
     res[R_T] = t
     res[R_X:R_V + 1] = s

@@ -57,7 +57,7 @@ def dopri5_step(split, p, t, s, f, h, work, cfg):
         y[i] = s[i] + h * acc
     derivative(split, p, t + h, y, work[10])
     work[1][:] = work[10]
-    err = np.empty(N_STATE)
+    err = work[11]
     for i in range(N_STATE):
         acc = 0.0
         for j in range(7):

@@ -60,10 +60,10 @@ def exponential_step(split, p, t, s, f, h, work, cfg):
     _frozen(s, ax, ay, beta, uf, h, work[0])
     _frozen(s, c0[0], c0[1], c0[2], c0[3], h, low)
     _store_split(split, p, t + h, work[0], work[3], work[1])
-    err = np.empty(N_STATE)
+    err = work[11]
     for i in range(N_STATE):
         err[i] = work[0][i] - low[i]
-    return error_norm(err, s, work[0], cfg), 2
+    return max(error_norm(err, s, work[0], cfg), 0.0), 2
 
 
 @numba.njit(cache=True)
