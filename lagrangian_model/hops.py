@@ -11,7 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bed import make_bed
+from .errors import IntegrationError
 from .hop import Hop
+
+MAX_FAILED_LAUNCHES = 100  # in a row, before the grain is declared unable to leave the bed
 
 
 @dataclass
@@ -20,6 +23,7 @@ class HopSequence:
 
     hops: list[Hop]
     deposits: int = 0
+    failed_launches: int = 0
     resamples: int = 0
     alphas: list = field(default_factory=list)
 
@@ -40,6 +44,7 @@ class HopSequence:
             "velocity_ustar": stat([h.mean_velocity / ustar for h in later]),
             "impact_angle_deg": stat([h.impact_angle_deg for h in later]),
             "deposits": self.deposits,
+            "failed_launches": self.failed_launches,
             "deposition_rate": self.deposits / max(len(later), 1),
             "first_hop": self.hops[0].as_dict(),
         }
@@ -51,8 +56,21 @@ def run_hops(model, n_hops: int, rng: np.random.Generator, record: bool = False,
     start = model.initial_state()
     seq = HopSequence(hops=[])
     state = start
-    for i in range(n_hops + 1):
+    failed_in_a_row = 0
+    while len(seq.hops) < n_hops + 1:
         hop = model.hop(state, record=record)
+        if hop.impact[3] >= 0.0:
+            # the grain fell back before clearing the contact height: it rests in the bed;
+            # not a hop. A new one starts from the initial condition.
+            seq.failed_launches += 1
+            failed_in_a_row += 1
+            if failed_in_a_row >= MAX_FAILED_LAUNCHES:
+                raise IntegrationError(f"{failed_in_a_row} launches in a row fell back into the bed "
+                                       "before clearing the contact height: no saltation")
+            state = start.copy()
+            state[0] = hop.impact[0]
+            continue
+        failed_in_a_row = 0
         seq.hops.append(hop)
         rebound = bed.rebound(hop.impact[2:4], rng)
         seq.resamples += rebound.resampled
@@ -65,5 +83,5 @@ def run_hops(model, n_hops: int, rng: np.random.Generator, record: bool = False,
         else:
             state = np.array([hop.impact[0], model.y_contact, rebound.velocity[0], rebound.velocity[1]])
         if progress is not None:
-            progress(i)
+            progress(len(seq.hops) - 1)
     return seq

@@ -57,7 +57,7 @@ class SaltationModel:
             rtol=integ["rtol"] if rtol is None else rtol,
             atol_pos=atol * self.diameter, atol_vel=atol * self.scene.flow["ustar"],
             dt=integ["dt"] if dt is None else dt, dt_min=integ["dt_min"], t_max=integ["t_max"],
-            y_contact=self.y_contact, h_max=h_max, adaptive=adaptive)
+            y_contact=self.y_contact, h_max=h_max, adaptive=adaptive, max_steps=integ["max_steps"])
 
     def _compiled_method(self) -> str:
         if self.method in SCIPY_METHODS:

@@ -65,6 +65,7 @@ _RULES = {
     "integrator.dt": (lambda v, s: v > 0, "> 0 s"),
     "integrator.dt_min": (lambda v, s: 0 < v < s["integrator"]["dt"], "in (0, integrator.dt) s"),
     "integrator.t_max": (lambda v, s: v > 0, "> 0 s"),
+    "integrator.max_steps": (lambda v, s: v >= 100, "an integer >= 100"),
     "run.hops": (lambda v, s: 1 <= v <= 10_000_000, "an integer in [1, 1e7]"),
     "run.seed": (lambda v, s: v >= 0, "an integer >= 0"),
 }

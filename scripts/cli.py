@@ -18,6 +18,12 @@ COMMANDS = {
     "hop": "hop",
     "hops": "hops",
     "bench": "bench",
+    "profile": "profile",
+    "splash": "splash",
+    "impulse": "impulse",
+    "dem-impact": "dem_impact",
+    "dem-compare": "dem_compare",
+    "dem-hops": "dem_hops",
 }
 
 

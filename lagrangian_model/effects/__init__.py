@@ -8,8 +8,9 @@ from .drag import Drag
 from .fluid_acceleration import FluidAcceleration
 from .gravity import Gravity
 from .lift import Lift
+from .particle_collisions import ParticleCollisions
 
-EFFECTS = {cls.name: cls for cls in (Drag, Lift, AddedMass, Gravity, FluidAcceleration)}
+EFFECTS = {cls.name: cls for cls in (Drag, Lift, AddedMass, Gravity, FluidAcceleration, ParticleCollisions)}
 
 
 def register(cls) -> None:

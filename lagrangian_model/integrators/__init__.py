@@ -29,7 +29,8 @@ class Integrator:
     error_order: int  # order of the embedded error estimate's leading term minus one
 
     def config(self, rtol: float, atol_pos: float, atol_vel: float, dt: float, dt_min: float,
-               t_max: float, y_contact: float, h_max: float = np.inf, adaptive: bool | None = None) -> np.ndarray:
+               t_max: float, y_contact: float, h_max: float = np.inf, adaptive: bool | None = None,
+               max_steps: int = 1_000_000) -> np.ndarray:
         """The cfg array of the compiled driver (see ``core``); SI units."""
         cfg = np.zeros(core.N_CFG)
         cfg[core.RTOL], cfg[core.ATOL_POS], cfg[core.ATOL_VEL] = rtol, atol_pos, atol_vel
@@ -37,6 +38,7 @@ class Integrator:
         cfg[core.Y_CONTACT], cfg[core.H_MAX] = y_contact, h_max
         cfg[core.ERR_EXPONENT] = 1.0 / (self.error_order + 1)
         cfg[core.ADAPTIVE] = float(self.adaptive if adaptive is None else adaptive)
+        cfg[core.MAX_STEPS] = max_steps
         return cfg
 
     def hop(self, split, p, s0, cfg, traj_rows: int = 0):

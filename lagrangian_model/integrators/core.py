@@ -11,7 +11,8 @@ drag split at the step start), [3] the same at the step end, [4:] method stages:
 
 The driver integrates one hop: it stops at the bed contact (the centre coming down through
 cfg[Y_CONTACT]), located by root finding on the dense output, and finds the peak height
-the same way. States are [x, y, u, v] (m, m/s).
+the same way. A grain launched below the contact height that falls back before clearing
+it meets the bed at its peak (its height is then below zero). States are [x, y, u, v].
 """
 from __future__ import annotations
 
@@ -21,13 +22,13 @@ import numba
 import numpy as np
 
 # cfg indices
-RTOL, ATOL_POS, ATOL_VEL, DT, DT_MIN, T_MAX, Y_CONTACT, H_MAX, ERR_EXPONENT, ADAPTIVE = range(10)
-N_CFG = 10
+RTOL, ATOL_POS, ATOL_VEL, DT, DT_MIN, T_MAX, Y_CONTACT, H_MAX, ERR_EXPONENT, ADAPTIVE, MAX_STEPS = range(11)
+N_CFG = 11
 # result indices
 (R_STATUS, R_T, R_X, R_Y, R_U, R_V, R_YMAX, R_TYMAX, R_NFEV, R_NACC, R_NREJ, R_NTRAJ) = range(12)
 N_RESULT = 12
 # status codes
-OK, T_MAX_REACHED, STEP_TOO_SMALL, NON_FINITE, STARTS_IN_BED, UNSTABLE_STEP, TOO_FEW_STEPS = range(7)
+OK, T_MAX_REACHED, STEP_TOO_SMALL, NON_FINITE, STARTS_IN_BED, UNSTABLE_STEP, TOO_FEW_STEPS, STEP_BUDGET = range(8)
 MIN_FIXED_STEPS = 10  # a fixed-step hop resolved by fewer steps is rejected as inaccurate
 STATUS_TEXT = {
     OK: "ok",
@@ -42,6 +43,9 @@ STATUS_TEXT = {
                    "(lower integrator.dt or use integrator.method = 'exponential')",
     TOO_FEW_STEPS: f"the hop was resolved by fewer than {MIN_FIXED_STEPS} fixed steps "
                    "(lower integrator.dt or use an adaptive method)",
+    STEP_BUDGET: "more than integrator.max_steps steps: the right-hand side chatters (e.g. the seed's "
+                 "effects.lift.direction = 'relative_normal' flips the lift as u_r -> 0; use 'bed_normal') "
+                 "or the hop is very long (raise integrator.max_steps)",
 }
 N_WORK_ROWS = 12  # row 11: scratch for the error estimate
 N_STATE = 4
@@ -83,10 +87,10 @@ def hermite(s, f, s_new, f_new, h, theta, out):
 
 
 @numba.njit
-def _locate(dense, s, f, work, h, comp, target, tmp):
-    """theta in (0, 1] where dense(theta)[comp] = target, given a sign change (Illinois)."""
-    a, b = 0.0, 1.0
-    ga = s[comp] - target
+def _locate(dense, s, f, work, h, comp, target, tmp, a, ga):
+    """theta in (a, 1] where dense(theta)[comp] = target, given ga = g(a) and a sign change
+    up to theta = 1 (Illinois variant of regula falsi)."""
+    b = 1.0
     gb = work[0][comp] - target
     side = 0
     for _ in range(100):
@@ -153,6 +157,9 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
         if t >= cfg[T_MAX]:
             status = T_MAX_REACHED
             break
+        if nacc + nrej >= cfg[MAX_STEPS]:
+            status = STEP_BUDGET
+            break
         if adaptive:
             h = min(h, cfg[H_MAX], cfg[T_MAX] - t + cfg[DT_MIN])
         err, n = step(split, p, t, s, f, h, work, cfg)
@@ -178,7 +185,7 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
         nacc += 1
         # peak height: the bed-normal velocity changes sign from + to -
         if s[3] > 0.0 and s_new[3] <= 0.0:
-            th = _locate(dense, s, f, work, h, 3, 0.0, tmp)
+            th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3])
             dense(s, f, work, h, th, tmp)
             if tmp[1] > ymax:
                 ymax = tmp[1]
@@ -186,11 +193,26 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
         if s_new[1] > ymax:
             ymax = s_new[1]
             tymax = t + h
-        if armed and s_new[1] <= y_c:
+        contact = armed and s_new[1] <= y_c
+        theta0, g0 = 0.0, s[1] - y_c
+        if not armed and s_new[3] <= 0.0 and s_new[1] <= y_c:
+            # launched from at or below the contact height and falling at the step's end
+            th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3]) if s[3] > 0.0 else 0.0
+            dense(s, f, work, h, th, tmp)
+            if tmp[1] > y_c:
+                # it cleared the contact height within the step: locate the crossing after the peak
+                contact = True
+                theta0, g0 = th, tmp[1] - y_c
+            else:
+                # it never cleared it: the grain meets the bed at its peak (a failed launch)
+                t += th * h
+                s[:] = tmp
+                break
+        if contact:
             if not adaptive and nacc < MIN_FIXED_STEPS:
                 status = TOO_FEW_STEPS
                 break
-            th = _locate(dense, s, f, work, h, 1, y_c, tmp)
+            th = _locate(dense, s, f, work, h, 1, y_c, tmp, theta0, g0)
             dense(s, f, work, h, th, tmp)
             t += th * h
             s[:] = tmp

@@ -1,0 +1,26 @@
+"""Published saltation fits to set DEM hops against (formulas and sources from
+/work/shared/reference/VALIDATION.md; each has a factor 1.5-2 scatter)."""
+from __future__ import annotations
+
+import math
+
+from lagrangian_model.threshold import critical_shields_soulsby_whitehouse, dimensionless_diameter
+
+
+def hop_fits(diameter: float, density_ratio: float, viscosity: float, ustar: float, gravity: float = 9.81) -> dict:
+    """Hop height and length (in D) and velocity (in U*) from van Rijn (1984) and Sklar & Dietrich (2004).
+
+    Threshold from Soulsby & Whitehouse (1997); ``T = (U*^2 - U*c^2)/U*c^2``, ``Ts = theta/theta_c``.
+    """
+    r = density_ratio - 1.0
+    d_star = dimensionless_diameter(diameter, density_ratio, viscosity, gravity)
+    theta_c = critical_shields_soulsby_whitehouse(d_star)
+    theta = ustar**2 / (r * gravity * diameter)
+    t = theta / theta_c - 1.0
+    scale = math.sqrt(r * gravity * diameter)
+    return {
+        "d_star": d_star, "theta": theta, "theta_c": theta_c, "T": t,
+        "van_rijn": {"height_D": 0.3 * d_star**0.7 * t**0.5, "length_D": 3.0 * d_star**0.6 * t**0.9,
+                     "velocity_ustar": 1.5 * t**0.6 * scale / ustar},
+        "sklar_dietrich": {"height_D": 1.44 * t**0.5, "velocity_ustar": 1.56 * scale * t**0.56 / ustar},
+    }

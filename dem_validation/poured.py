@@ -1,0 +1,103 @@
+"""A randomly poured and settled bed of 2-3 grain layers, generated once per seed and cached.
+
+Grains start on a jittered cubic lattice (numpy Generator from the seed), fall under gravity onto
+a floor at z = 0 in a box periodic in x and y, and settle (LIGGGHTS, ``pour.in.template``). Only
+the settled centres are kept: impact runs freeze them.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import dumps, hertz
+from .beds import Bed
+from .datafile import write_data
+from .paths import runs_root
+from .runner import run_liggghts
+from .templates import render
+
+LATTICE = 1.25   # lattice spacing of the released grains, in D
+GRAVITY = 9.81   # m/s^2
+
+
+def _key(cfg, seed: int) -> str:
+    p = cfg.poured
+    numbers = [cfg.diameter, cfg.density, cfg.poisson_ratio, p.layers, p.width, p.young_modulus_pour,
+               p.friction, p.restitution, p.settle_time, seed, LATTICE, GRAVITY,
+               cfg.template("pour.in.template").read_text()]
+    return hashlib.sha256(json.dumps(numbers).encode()).hexdigest()[:16]
+
+
+def _release_positions(cfg, rng: np.random.Generator) -> np.ndarray:
+    d = cfg.diameter
+    width = cfg.poured.width * d
+    per_side = int(math.floor(cfg.poured.width / LATTICE))
+    spacing = width / per_side
+    per_layer = per_side**2
+    # grains for `layers` layers of random close packing (solid fraction ~0.6)
+    n = int(round(0.6 * cfg.poured.layers * cfg.poured.width**2 / (math.pi / 6.0)))
+    levels = int(math.ceil(n / per_layer))
+    i, j, k = np.meshgrid(np.arange(per_side), np.arange(per_side), np.arange(levels), indexing="ij")
+    grid = np.column_stack([(i.ravel() + 0.5) * spacing, (j.ravel() + 0.5) * spacing,
+                            d + k.ravel() * LATTICE * d])
+    grid = grid[np.argsort(grid[:, 2], kind="stable")][:n]
+    jitter = (spacing - d) * 0.45
+    grid[:, :2] += rng.uniform(-jitter, jitter, size=(n, 2))
+    return grid
+
+
+def poured_bed(cfg, seed: int) -> Bed:
+    """The poured bed for ``seed`` (m, LIGGGHTS x-y-z), from the cache or freshly settled."""
+    d = cfg.diameter
+    width = cfg.poured.width * d
+    cache = runs_root() / "beds" / f"poured-{_key(cfg, seed)}.npz"
+    if not cache.exists():
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        workdir = Path(tempfile.mkdtemp(prefix="pour-", dir=cache.parent))
+        centres = _settle(cfg, seed, workdir)
+        tmp = cache.with_name(cache.name + ".tmp.npz")
+        np.savez(tmp, centres=centres)
+        os.replace(tmp, cache)
+        final_dir = cache.with_suffix("")
+        if final_dir.exists():
+            shutil.rmtree(final_dir)
+        os.replace(workdir, final_dir)   # keep the pour's input and log beside the cached bed
+    centres = np.load(cache)["centres"]
+    mid = 0.5 * width
+    return Bed("poured", centres, d, (0.0, width), (width, width),
+               (mid - 0.5 * width, mid - 0.5 * width), (mid + 0.5 * width, mid + 0.5 * width))
+
+
+def _settle(cfg, seed: int, workdir: Path) -> np.ndarray:
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+    d = cfg.diameter
+    width = cfg.poured.width * d
+    start = _release_positions(cfg, rng)
+    n = len(start)
+    top = start[:, 2].max() + 2 * d
+    write_data(workdir / "grains.data", np.ones(n, int), d, cfg.density, start,
+               rng.normal(0.0, 0.01, size=(n, 3)), ((0.0, width), (0.0, width), (0.0, top)))
+    impact_speed = math.sqrt(2.0 * GRAVITY * top)
+    e_star = hertz.effective_modulus(cfg.poured.young_modulus_pour, cfg.poisson_ratio)
+    t_c = hertz.contact_time(cfg.mass / 2.0, d / 4.0, e_star, impact_speed)
+    dt = 0.02 * t_c
+    steps = int(math.ceil(cfg.poured.settle_time / dt))
+    values = {
+        "data_file": "grains.data", "skin": 0.1 * d, "youngs_modulus": cfg.poured.young_modulus_pour,
+        "poisson_ratio": cfg.poisson_ratio, "restitution": cfg.poured.restitution,
+        "friction": cfg.poured.friction, "dt": dt, "gravity": GRAVITY,
+        "thermo_every": max(steps // 10, 1), "steps": steps, "final_file": "settled.dump",
+    }
+    script = render(cfg.template("pour.in.template"), values, workdir / "pour.in")
+    run_liggghts(script)
+    atoms = dumps.read_atoms(workdir / "settled.dump")
+    centres = np.column_stack([atoms["x"], atoms["y"], atoms["z"]])
+    centres[:, :2] %= width
+    return centres

@@ -1,0 +1,55 @@
+"""Run LIGGGHTS on a rendered input script, keeping its log; failures become RunError."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+from lagrangian_model.errors import RunError
+
+DEBIAN_PACKAGE = "liggghts"
+
+
+def liggghts_executable() -> str:
+    """Path of the ``liggghts`` program on PATH; RunError naming the Debian package if absent."""
+    path = shutil.which("liggghts")
+    if path is None:
+        raise RunError(f"liggghts not found on PATH: install the Debian package '{DEBIAN_PACKAGE}' "
+                       f"(apt-get install {DEBIAN_PACKAGE})")
+    return path
+
+
+def run_liggghts(script: Path, timeout: float = 600.0) -> Path:
+    """Run ``liggghts -in script`` in the script's directory; return the log path.
+
+    Screen output goes to ``<script>.screen`` (``-screen none`` crashes with some fixes) and the
+    LIGGGHTS log to ``<script>.log``. A non-zero exit, an ``ERROR`` line or a time-out raises
+    RunError naming the log.
+    """
+    script = Path(script).resolve()
+    exe = liggghts_executable()
+    log = script.with_suffix(".log")
+    screen = script.with_suffix(".screen")
+    # unbuffered, so an ERROR line reaches the file before MPI_Abort kills the process
+    unbuffer = [shutil.which("stdbuf"), "-oL", "-eL"] if shutil.which("stdbuf") else []
+    with open(screen, "w") as out:
+        try:
+            proc = subprocess.run(unbuffer + [exe, "-in", script.name, "-log", log.name], cwd=script.parent,
+                                  stdout=out, stderr=subprocess.STDOUT, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            raise RunError(f"liggghts ran longer than {timeout:.0f} s; log: {screen}") from None
+    text = screen.read_text(errors="replace")
+    error = next((line for line in text.splitlines() if line.startswith("ERROR")), None)
+    if proc.returncode != 0 or error is not None:
+        why = error or f"exit code {proc.returncode}"
+        raise RunError(f"liggghts failed ({why}); log: {screen}")
+    return screen
+
+
+def liggghts_version() -> str:
+    """The version line LIGGGHTS prints (``liggghts -h``), e.g. 'LIGGGHTS-PUBLIC 3.8.0'."""
+    out = subprocess.run([liggghts_executable(), "-h"], capture_output=True, text=True, errors="replace", timeout=30)
+    for line in out.stdout.splitlines():
+        if line.startswith("LIGGGHTS (Version"):
+            return line[len("LIGGGHTS (Version"):].split(",")[0].strip()
+    return "unknown"

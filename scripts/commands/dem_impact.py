@@ -1,0 +1,126 @@
+"""``saltation dem-impact``: LIGGGHTS rebound statistics of an impact ensemble, and the splash model beside them."""
+from __future__ import annotations
+
+import math
+import shutil
+import sys
+
+import numpy as np
+
+from lagrangian_model.errors import InputError
+from lagrangian_model.splash import rebound_statistics
+
+HELP = ("fire N non-interacting grains at a DEM bed (LIGGGHTS) at impact angle theta_in and report the "
+        "rebound statistics, with the seed's splash model for the same impact")
+
+BEDS = ("row", "hex", "poured")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--theta-in", type=float, required=True, metavar="DEG",
+                        help="impact angle below the horizontal, degrees, in (0, 90]")
+    parser.add_argument("--speed", type=float, default=1.0, help="impact speed, m/s (default 1)")
+    parser.add_argument("--e", type=float, required=True, help="restitution coefficient, (0, 1]")
+    parser.add_argument("--f", type=float, required=True, help="friction coefficient, >= 0")
+    parser.add_argument("--impacts", type=int, default=200, help="number of impactors (default 200)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the aim points (default 0)")
+    parser.add_argument("--bed", choices=BEDS, default="row",
+                        help="row: 2-D row of touching spheres (default); hex: one hexagonal layer; "
+                             "poured: 2-3 randomly poured and settled layers")
+    parser.add_argument("--bed-motion", choices=("frozen", "heavy"), default=None,
+                        help="frozen bed (infinite mass) or heavy integrated grains (mass ratio of the case); "
+                             "default from the case")
+    parser.add_argument("--no-rotation", action="store_true", help="do not integrate grain spin (as the seed's model)")
+    parser.add_argument("--jobs", type=int, default=1, help="LIGGGHTS processes side by side (default 1)")
+    parser.add_argument("--case", default=None, help="DEM case directory (default cases/dem_impact)")
+
+
+def _progress_bar():
+    if not sys.stderr.isatty():
+        return None
+
+    def show(done, total):
+        width = 30
+        filled = int(width * done / total)
+        sys.stderr.write(f"\rLIGGGHTS runs [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+    return show
+
+
+def _bed(cfg, kind: str, seed: int):
+    from dem_validation.beds import hex_bed, row_bed
+    from dem_validation.poured import poured_bed
+    if kind == "row":
+        return row_bed(cfg)
+    if kind == "hex":
+        return hex_bed(cfg)
+    return poured_bed(cfg, seed)
+
+
+def run(args) -> dict:
+    from dem_validation import compare
+    from dem_validation.config import DEFAULT_CASE, load_case
+    from dem_validation.impacts import ImpactSpec, run_ensemble
+    from dem_validation.paths import runs_root
+
+    if not (math.isfinite(args.theta_in) and 0.0 < args.theta_in <= 90.0):
+        raise InputError("theta-in", f"impact angle must be in (0, 90] degrees, got {args.theta_in}")
+    if not (math.isfinite(args.speed) and args.speed > 0.0):
+        raise InputError("speed", f"must be > 0 m/s, got {args.speed}")
+    if args.impacts < 1:
+        raise InputError("impacts", f"must be >= 1, got {args.impacts}")
+    if args.jobs < 1:
+        raise InputError("jobs", f"must be >= 1, got {args.jobs}")
+    cfg = load_case(args.case or DEFAULT_CASE)
+    if args.bed_motion is not None:
+        cfg = cfg.replace(bed_motion=args.bed_motion)
+    if args.no_rotation:
+        cfg = cfg.replace(rotation=False)
+    spec = ImpactSpec(math.radians(args.theta_in), args.speed, args.e, args.f)
+    bed = _bed(cfg, args.bed, args.seed)
+    name = (f"{args.bed}-{cfg.bed_motion}-theta{args.theta_in:g}-v{args.speed:g}-e{args.e:g}-f{args.f:g}"
+            f"-n{args.impacts}-seed{args.seed}{'-norot' if not cfg.rotation else ''}")
+    workdir = runs_root() / "dem-impact" / name
+    if workdir.exists():
+        shutil.rmtree(workdir)
+    progress = None if args.json else _progress_bar()
+    ens = run_ensemble(cfg, bed, spec, args.impacts, args.seed, workdir, jobs=args.jobs, progress=progress)
+    result = compare.summary(ens)
+    mass_ratio = math.inf if cfg.bed_motion == "frozen" else cfg.mass_ratio
+    alpha = ens.alpha[np.isfinite(ens.alpha)]
+    result.update({
+        "theta_in_deg": args.theta_in, "speed": args.speed, "e": args.e, "f": args.f, "seed": args.seed,
+        "bed": args.bed, "bed_motion": cfg.bed_motion, "rotation": cfg.rotation,
+        "alpha_deg": compare.mean_std([math.degrees(a) for a in alpha]),
+        "restitution_input": ens.restitution_input, "dt_s": ens.dt,
+        "dt_fraction_hertz": cfg.dt_fraction, "dt_fraction_hertz_liggghts": ens.dt_fraction_hertz,
+        "steps": ens.steps, "wall_time_s": ens.wall_time, "run_dir": str(workdir),
+        "model": {
+            "friction": "coulomb", "sampling": "uniform", "bed": compare.model_bed(args.bed),
+            "mass_ratio": None if math.isinf(mass_ratio) else mass_ratio,
+            "rebound": rebound_statistics(spec.theta_in, spec.e, spec.f, "coulomb",
+                                          mass_ratio, compare.model_bed(args.bed)),
+            "per_impact_rms": {fr: compare.per_impact(ens, fr, None if math.isinf(mass_ratio) else mass_ratio)["rms"]
+                               for fr in ("coulomb", "paper")},
+        },
+    })
+    return result
+
+
+def render(result: dict) -> str:
+    from scripts.tables import format_table
+    rows = []
+    def fmt(x):
+        return "-" if x is None else f"{x:.4f}"
+    for key in ("speed_ratio", "vx_ratio", "vy_ratio", "angle_deg"):
+        d, m = result[key], result["model"]["rebound"][key]
+        rows.append((key, fmt(d["mean"]), fmt(d["std"]), fmt(m["mean"]), fmt(m["std"])))
+    head = (f"{result['impacts']} impacts on the {result['bed']} bed ({result['bed_motion']}), "
+            f"theta_in {result['theta_in_deg']:g} deg, {result['speed']:g} m/s, e {result['e']:g}, f {result['f']:g}: "
+            f"{result['escaped']} left the bed, {result['trapped']} trapped")
+    rms = result["model"]["per_impact_rms"]
+    tail = (f"per-impact RMS |v_model - v_DEM| / |v0| after the first contact: coulomb {fmt(rms['coulomb'])}, "
+            f"paper {fmt(rms['paper'])}; LIGGGHTS wall time {result['wall_time_s']:.2f} s")
+    return "\n".join([head, format_table(("quantity", "DEM mean", "DEM std", "model mean", "model std"), rows), tail])

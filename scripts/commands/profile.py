@@ -1,0 +1,43 @@
+"""``saltation profile CASE``: the OpenFOAM near-bed velocity profile of a case and its log-law fit."""
+from __future__ import annotations
+
+from pathlib import Path
+
+HELP = "run (or reuse) a case's OpenFOAM channel flow; fitted ustar, kappa, y0_m, B and the profile file"
+
+
+def add_arguments(parser) -> None:
+    """CASE directory and ``--out``."""
+    parser.add_argument("case", type=Path, help="case directory holding case.toml with an [openfoam] table")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output directory (default: the cached run under runs/openfoam/<hash>/)")
+
+
+def run(args) -> dict:
+    """Run or reuse the flow, fit the log law; the fit record (SI units)."""
+    from scripts.openfoam.profile import ensure_profile
+
+    return ensure_profile(args.case, args.out)
+
+
+def render(result: dict) -> str:
+    """A readable summary table."""
+    fixed = result["kappa_fixed_fit"]
+    rows = [
+        ("solver / turbulence", f"{result['solver']} / {result['turbulence']}, {result['cells']} cells"),
+        ("U* at the bed (m/s)", f"{result['ustar_wall']:.5g}   (target {result['ustar_target']:.5g})"),
+        ("bulk velocity (m/s)", f"{result['ubar_m_s']:.5g}"),
+        ("fit band (m)", f"{result['band_m'][0]:.4g} .. {result['band_m'][1]:.4g}  ({result['band_points']} cells)"),
+        ("kappa (free fit)", f"{result['kappa']:.4f} +- {result['kappa_sigma']:.4f}"),
+        ("y0 (m)", f"{result['y0_m']:.4g} +- {result['y0_m_sigma']:.2g}"),
+        ("B = ln(ks/y0)/kappa", f"{result['B']:.3f} +- {result['B_sigma']:.3f}"),
+        ("U* from fit, kappa=0.41", f"{result['ustar_fit']:.5g} +- {result['ustar_fit_sigma']:.2g}"),
+        ("kappa=0.41 fit: y0, B", f"{fixed['y0_m']:.4g} m, {fixed['B']:.3f}"),
+        ("first cell y+", f"{result['y1_plus']:.2f}"),
+        ("profile", result["profile_csv"]),
+        ("fit", result["fit_json"]),
+    ]
+    width = max(len(r[0]) for r in rows)
+    lines = [f"{name:<{width}}  {value}" for name, value in rows]
+    lines += [f"warning: {w}" for w in result["warnings"]]
+    return "\n".join(lines)

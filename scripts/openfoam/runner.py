@@ -1,0 +1,255 @@
+"""Render a channel-flow case template and run OpenFOAM on it, step by step, with a cache.
+
+A run directory holds the rendered dictionaries, one log per step (``log.blockMesh``,
+``log.<solver>``, ``log.<solver>.2`` for a further pass, ``log.postProcess``) and, once
+complete, ``run.json``. Runs live under ``runs/openfoam/<hash>/`` (or a given directory),
+``<hash>`` being a hash of the rendered inputs; an existing complete run is reused.
+A run is built in ``<hash>.tmp-<pid>`` and renamed when complete; a failed run is moved to
+``<hash>.failed`` so that its logs can be read and it is never mistaken for a result.
+
+Convergence is judged on the friction velocity at the bed and on the bulk velocity, not on
+residuals (in an x-invariant channel p and U_y residuals sit at round-off).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from string import Template
+
+from lagrangian_model.errors import RunError
+from scripts.openfoam.config import ChannelCase
+from scripts.openfoam import history
+
+WM_PROJECT_DIR = "/usr/share/openfoam"
+KAPPA = 0.41
+C_MU = 0.09
+RUNS_ROOT = Path(__file__).resolve().parents[2] / "runs" / "openfoam"
+TEMPLATE_DIRS = ("system", "constant", "0")
+_FAILURE = re.compile(r"Floating point exception(?! trapping)|sigFpe::sigHandler|FOAM FATAL|\bnan\b",
+                      re.IGNORECASE)
+_RESIDUAL = re.compile(r"Initial residual = ([-+0-9.eE]+|nan|inf)", re.IGNORECASE)
+DIVERGED_RESIDUAL = 1.0e3
+RESCALE_CHANGE = 0.02  # boundaryFoam: rescale Ubar once U* varies by less than this over a pass's tail
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """A finished OpenFOAM run: where it is, and what it converged to (SI units)."""
+
+    run_dir: Path
+    solver: str
+    turbulence: str
+    ustar_target: float
+    ustar_wall: float
+    ubar: float
+    passes: int
+    iterations: int
+    wall_time_s: float
+    reused: bool = False
+
+    def to_json(self) -> dict:
+        """The record stored as ``run.json`` (paths as strings)."""
+        return {
+            "run_dir": str(self.run_dir), "solver": self.solver, "turbulence": self.turbulence,
+            "ustar_target": self.ustar_target, "ustar_wall": self.ustar_wall, "ubar": self.ubar,
+            "passes": self.passes, "iterations": self.iterations, "wall_time_s": self.wall_time_s,
+        }
+
+
+def rough_omega_wall(ustar: float, ks: float, nu: float) -> float:
+    """Wilcox's rough-wall omega (1/s): U*^2 S_R / nu, S_R = 100/ks+ (ks+ >= 25) or (50/ks+)^2."""
+    ks_plus = ks * ustar / nu
+    s_r = 100.0 / ks_plus if ks_plus >= 25.0 else (50.0 / ks_plus) ** 2
+    return ustar**2 * s_r / nu
+
+
+def loglaw_bulk_velocity(ustar: float, depth: float, ks: float) -> float:
+    """Depth-averaged fully rough log law (m/s): U*/kappa (ln(H/y0) - 1), y0 = ks/30."""
+    return ustar / KAPPA * (math.log(depth / (ks / 30.0)) - 1.0)
+
+
+def template_parameters(case: ChannelCase, ubar: float | None = None) -> dict[str, str]:
+    """The numbers a template's placeholders take (SI), as OpenFOAM-readable strings."""
+    c, h, us = case.openfoam, case.depth, case.ustar
+    ubar = loglaw_bulk_velocity(us, h, c.ks) if ubar is None else ubar
+    k_init = us**2 / math.sqrt(C_MU)
+    length_scale = KAPPA * 0.1 * h
+    values = {
+        "depth": h, "length": h, "width": 0.1 * h,
+        "cells": c.cells, "cells_x": c.cells_x, "grading": c.grading,
+        "nu": case.nu, "ks": c.ks, "Cs": c.Cs, "turbulence": c.turbulence,
+        "ubar": ubar, "u_init": ubar, "body_force": us**2 / h,
+        "k_init": k_init,
+        "epsilon_init": C_MU**0.75 * k_init**1.5 / length_scale,
+        "omega_init": math.sqrt(k_init) / (C_MU**0.25 * length_scale),
+        "omega_wall": rough_omega_wall(us, c.ks, case.nu),
+        "relax_U": c.relax_U, "relax_p": c.relax_p, "relax_turbulence": c.relax_turbulence,
+        "start_from": "startTime", "end_time": c.iterations,
+        # boundaryFoam: graphs only at the end of a pass; simpleFoam: 20 samples of the history
+        "write_interval": c.iterations if c.solver == "boundaryFoam" else max(1, c.iterations // 20),
+        "sample_x": 0.5 * h, "sample_z": 0.05 * h,
+    }
+    return {k: (f"{v:.10g}" if isinstance(v, float) else str(v)) for k, v in values.items()}
+
+
+def template_files(case: ChannelCase) -> dict[str, Path]:
+    """Relative path in the run directory -> template file (common files, then ``turbulence/<model>/``)."""
+    files: dict[str, Path] = {}
+    for root in (case.directory, case.directory / "turbulence" / case.openfoam.turbulence):
+        for sub in TEMPLATE_DIRS:
+            for path in sorted((root / sub).glob("*")):
+                if path.is_file():
+                    files[f"{sub}/{path.name}"] = path
+    if not files:
+        raise RunError(f"{case.directory} holds no OpenFOAM template (system/, constant/, 0/)")
+    return files
+
+
+def render(case: ChannelCase, params: dict[str, str]) -> dict[str, str]:
+    """Rendered text of every template file, keyed by its path in the run directory."""
+    rendered = {}
+    for rel, path in template_files(case).items():
+        try:
+            rendered[rel] = Template(path.read_text()).substitute(params)
+        except (KeyError, ValueError) as exc:
+            raise RunError(f"template {path}: bad or unknown placeholder {exc}") from None
+    return rendered
+
+
+def inputs_hash(case: ChannelCase, rendered: dict[str, str]) -> str:
+    """Hash (16 hex digits) of the rendered inputs and the convergence targets."""
+    c = case.openfoam
+    digest = hashlib.sha256()
+    targets = {"ustar": case.ustar, "tolerance": c.tolerance, "max_passes": c.max_passes,
+               "solver": c.solver, "iterations": c.iterations}
+    digest.update(json.dumps(targets, sort_keys=True).encode())
+    for rel in sorted(rendered):
+        digest.update(rel.encode() + b"\0" + rendered[rel].encode() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def _write(run_dir: Path, rendered: dict[str, str]) -> None:
+    for rel, text in rendered.items():
+        path = run_dir / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def check_log(log: Path) -> None:
+    """Raise ``RunError`` naming ``log`` if it shows a crash, NaN or a diverged residual."""
+    text = log.read_text(errors="replace")
+    match = _FAILURE.search(text)
+    if match:
+        what = "floating-point exception" if "sigFpe" in match.group(0) else repr(match.group(0))
+        raise RunError(f"OpenFOAM failed ({what}); see {log}")
+    for value in _RESIDUAL.findall(text):
+        if not float(value) < DIVERGED_RESIDUAL:
+            raise RunError(f"OpenFOAM diverged (initial residual {value}); see {log}")
+
+
+def run_step(run_dir: Path, program: str, args: list[str], log_name: str, timeout_s: float) -> Path:
+    """Run one OpenFOAM program in ``run_dir``, its output to ``log_name``; ``RunError`` on failure."""
+    binary = shutil.which(program)
+    if binary is None:
+        raise RunError(f"{program} not found: install OpenFOAM v1912 (Debian package openfoam)")
+    env = dict(os.environ, WM_PROJECT_DIR=os.environ.get("WM_PROJECT_DIR", WM_PROJECT_DIR),
+               PWD=str(run_dir))
+    log = run_dir / log_name
+    with open(log, "w") as out:
+        try:
+            proc = subprocess.run([binary, *args], cwd=run_dir, env=env, stdout=out,
+                                  stderr=subprocess.STDOUT, timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise RunError(f"{program} ran past {timeout_s:g} s (openfoam.timeout_s); see {log}") from None
+    if proc.returncode != 0:
+        check_log(log)
+        status = (f"was killed by {signal.Signals(-proc.returncode).name}" if proc.returncode < 0
+                  else f"exited with status {proc.returncode}")
+        raise RunError(f"{program} {status}; see {log}")
+    check_log(log)
+    return log
+
+
+def _solve(case: ChannelCase, run_dir: Path, params: dict[str, str]) -> tuple[float, float, int, int]:
+    """Solver passes until U* (wall) and bulk velocity settle; returns (ustar_wall, ubar, passes, iterations)."""
+    c = case.openfoam
+    solver = c.solver
+    end_time = 0
+    for n in range(1, c.max_passes + 1):
+        end_time += c.iterations
+        if n > 1:
+            params = dict(params, start_from="latestTime", end_time=str(end_time))
+            _write(run_dir, {rel: text for rel, text in render(case, params).items()
+                             if rel in ("system/controlDict", "constant/transportProperties")})
+        log = run_step(run_dir, solver, [], f"log.{solver}" + ("" if n == 1 else f".{n}"), c.timeout_s)
+        if solver == "boundaryFoam":
+            ustar_hist = history.boundaryfoam_utau(log)
+            bulk_hist = None
+        else:
+            ustar_hist, bulk_hist = history.simplefoam_history(run_dir)
+        verdict = history.judge(ustar_hist, bulk_hist, case.ustar, c.tolerance, log)
+        ustar_wall = verdict.ustar_wall
+        ubar = float(params["ubar"]) if bulk_hist is None else verdict.ubar
+        if verdict.converged:
+            return ustar_wall, ubar, n, end_time
+        if solver == "boundaryFoam" and verdict.change < RESCALE_CHANGE:
+            # U/U* depends only weakly on U*: rescale the prescribed bulk velocity, once U* has
+            # nearly settled (a transient U* would send Ubar astray), by a bounded factor
+            factor = min(max(case.ustar / ustar_wall, 0.8), 1.25)
+            params = dict(params, ubar=f"{float(params['ubar']) * factor:.10g}")
+    raise RunError(f"{solver} not converged after {c.max_passes} passes of {c.iterations} iterations "
+                   f"({verdict.reason}); raise openfoam.iterations or openfoam.max_passes; see {log}")
+
+
+def run_case(case: ChannelCase, out_dir: Path | None = None) -> RunResult:
+    """Run (or reuse) the case's flow; the run directory is ``out_dir`` or ``runs/openfoam/<hash>``."""
+    params = template_parameters(case)
+    rendered = render(case, params)
+    key = inputs_hash(case, rendered)
+    final = Path(out_dir) if out_dir is not None else RUNS_ROOT / key
+    record = final / "run.json"
+    if record.is_file():
+        stored = json.loads(record.read_text())
+        if stored.get("inputs_hash") == key:
+            stored.pop("inputs_hash")
+            stored["run_dir"] = final
+            return RunResult(**stored, reused=True)
+    if final.exists() and any(final.iterdir()) and not record.is_file():
+        raise RunError(f"{final} exists and is not an OpenFOAM run directory: refusing to overwrite it")
+    work = final.with_name(f"{final.name}.tmp-{os.getpid()}")
+    failed = final.with_name(final.name + ".failed")
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    start = time.perf_counter()
+    try:
+        _write(work, rendered)
+        (work / "case.foam").touch()
+        run_step(work, "blockMesh", [], "log.blockMesh", case.openfoam.timeout_s)
+        ustar_wall, ubar, passes, iterations = _solve(case, work, params)
+        if case.openfoam.solver == "simpleFoam":
+            run_step(work, "postProcess", ["-func", "singleGraph", "-latestTime"], "log.postProcess",
+                     case.openfoam.timeout_s)
+    except BaseException as exc:
+        shutil.rmtree(failed, ignore_errors=True)
+        os.replace(work, failed)
+        if isinstance(exc, RunError):
+            raise RunError(str(exc).replace(str(work), str(failed))) from None
+        raise
+    result = RunResult(run_dir=final, solver=case.openfoam.solver, turbulence=case.openfoam.turbulence,
+                       ustar_target=case.ustar, ustar_wall=ustar_wall, ubar=ubar, passes=passes,
+                       iterations=iterations, wall_time_s=time.perf_counter() - start)
+    (work / "run.json").write_text(json.dumps(dict(result.to_json(), inputs_hash=key), indent=2) + "\n")
+    shutil.rmtree(failed, ignore_errors=True)
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(work, final)
+    return result

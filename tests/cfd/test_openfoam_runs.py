@@ -1,0 +1,132 @@
+"""Real OpenFOAM runs on small meshes (seconds each): agreement, U*, kappa, failures, cache."""
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lagrangian_model.errors import RunError
+from scripts.openfoam.config import load_channel_case, with_overrides
+from scripts.openfoam.extract import read_cell_fields, read_profile
+from scripts.openfoam.loglaw_fit import fit_loglaw
+from scripts.openfoam.mesh_study import format_table, mesh_study
+from scripts.openfoam.runner import run_case
+
+pytestmark = pytest.mark.openfoam
+
+CASES = Path(__file__).resolve().parents[2] / "cases"
+CASE_OF = {"boundaryFoam": CASES / "channel_boundaryfoam", "simpleFoam": CASES / "channel_simplefoam"}
+# k-epsilon on 20 uniform cells: first cell centre at y+ = 87, well inside the wall function's range
+KEPS = {"turbulence": "kEpsilon", "cells": 20, "grading": 1.0, "cells_x": 1}
+KEPS_STUDY = {"turbulence": "kEpsilon", "grading": 1.0}
+# k-omega SST resolved to the bed: 40 cells graded 200, first cell centre at y+ = 1.1
+SST = {"turbulence": "kOmegaSST", "cells": 40, "grading": 200.0, "cells_x": 1}
+
+_runs: dict = {}
+
+
+def channel(solver: str, **overrides):
+    """The shipped case of ``solver`` with some ``[openfoam]`` keys changed."""
+    case = load_channel_case(CASE_OF[solver])
+    return dataclasses.replace(case, openfoam=with_overrides(case.openfoam, **overrides))
+
+
+def run_once(tmp_path_factory, solver: str, settings: dict):
+    """Run a case once per test session (memoised), in a temporary directory."""
+    key = (solver, tuple(sorted(settings.items())))
+    if key not in _runs:
+        out = tmp_path_factory.mktemp("openfoam") / "run"
+        case = channel(solver, **settings)
+        run = run_case(case, out)
+        _runs[key] = (case, run, *read_profile(run.run_dir, run.solver))
+    return _runs[key]
+
+
+@pytest.fixture
+def keps(openfoam_binaries, tmp_path_factory):
+    """k-epsilon runs of both solvers on the same mesh."""
+    return {s: run_once(tmp_path_factory, s, KEPS) for s in CASE_OF}
+
+
+def test_boundaryfoam_and_simplefoam_agree_on_the_same_mesh(keps):
+    (_, run_b, y_b, u_b), (_, run_s, y_s, u_s) = keps["boundaryFoam"], keps["simpleFoam"]
+    np.testing.assert_allclose(y_s, y_b, rtol=1e-6)
+    assert run_s.ubar == pytest.approx(run_b.ubar, rel=5e-3)
+    assert np.max(np.abs(u_s - u_b)) < 0.01 * run_b.ubar
+
+
+@pytest.mark.parametrize("solver", ["boundaryFoam", "simpleFoam"])
+def test_ustar_recovered_within_half_a_percent(keps, solver):
+    case, run, *_ = keps[solver]
+    assert run.ustar_wall == pytest.approx(case.ustar, rel=5e-3)
+
+
+def test_pyvista_cells_match_the_sampled_profile(keps):
+    _, run, y, u = keps["simpleFoam"]
+    fields = read_cell_fields(run.run_dir)
+    order = np.argsort(fields["centres"][:, 1])
+    np.testing.assert_allclose(fields["centres"][order, 1], y, rtol=1e-5)
+    np.testing.assert_allclose(fields["U"][order, 0], u, rtol=1e-5)
+
+
+def test_kepsilon_wall_function_gives_low_kappa(keps):
+    """The rough wall function with k-epsilon: a free fit gives kappa clearly below 0.41."""
+    case, run, y, u = keps["boundaryFoam"]
+    fit = fit_loglaw(y, u, case.depth, run.ustar_wall, case.openfoam.ks, case.openfoam.fit_band)
+    assert 0.33 < fit["kappa"] < 0.38
+
+
+def test_komega_sst_resolved_to_the_bed_kappa(openfoam_binaries, tmp_path_factory):
+    """kOmegaSST with Wilcox's rough-wall omega, resolved to the bed: kappa = 0.384.
+
+    The issue asks for 0.41 +- 0.02. That is NOT met: OpenFOAM v1912's SST settles at
+    kappa = 0.384 (k ~ 3.0 U*^2 instead of 3.33 in the log layer) in the band 0.03-0.2 H on
+    every mesh from 20 to 160 cells. This test pins the measured value (reported in the
+    issue note) rather than widening the issue's band until it passes.
+    """
+    case, run, y, u = run_once(tmp_path_factory, "boundaryFoam", SST)
+    fit = fit_loglaw(y, u, case.depth, run.ustar_wall, case.openfoam.ks, case.openfoam.fit_band)
+    assert fit["kappa"] == pytest.approx(0.384, abs=0.005)
+    assert run.ustar_wall == pytest.approx(case.ustar, rel=5e-3)
+    assert y[0] * case.ustar / case.nu < 2.5  # resolved: first cell centre at y+ < 2.5
+
+
+def test_cached_run_is_reused(keps, tmp_path_factory):
+    case, run, *_ = keps["boundaryFoam"]
+    again = run_case(case, run.run_dir)
+    assert again.reused and again.ustar_wall == run.ustar_wall
+
+
+def test_broken_dictionary_gives_run_error_with_log(openfoam_binaries, tmp_path):
+    broken = tmp_path / "case"
+    shutil.copytree(CASE_OF["boundaryFoam"], broken)
+    schemes = broken / "system" / "fvSchemes"
+    schemes.write_text(schemes.read_text().replace("div(phi,epsilon) bounded Gauss linear;", ""))
+    case = dataclasses.replace(load_channel_case(broken), openfoam=channel("boundaryFoam", **KEPS).openfoam)
+    out = tmp_path / "run"
+    with pytest.raises(RunError) as info:
+        run_case(case, out)
+    log = Path(str(info.value).rsplit("see ", 1)[1])
+    assert log.name == "log.boundaryFoam" and log.is_file()
+    assert "div(phi,epsilon)" in log.read_text()
+    assert not out.exists()  # nothing that looks like a finished run
+
+
+def test_forced_divergence_gives_run_error_with_log(openfoam_binaries, tmp_path):
+    case = channel("boundaryFoam", **KEPS, relax_U=1.0, relax_turbulence=1.0)
+    with pytest.raises(RunError, match="floating-point exception|diverged|nan") as info:
+        run_case(case, tmp_path / "run")
+    assert Path(str(info.value).rsplit("see ", 1)[1]).is_file()
+    assert not (tmp_path / "run").exists()
+
+
+def test_mesh_study_rows(openfoam_binaries, tmp_path):
+    rows = mesh_study(CASE_OF["boundaryFoam"], [40, 20], out_dir=tmp_path, **KEPS_STUDY)
+    assert [r["cells"] for r in rows] == [20, 40]
+    assert all(r["converged"] and r["bed_treatment_ok"] for r in rows)
+    assert rows[-1]["profile_error"] == 0.0 and 0.0 < rows[0]["profile_error"] < 0.05
+    assert all(r["ustar_wall"] == pytest.approx(0.075, rel=5e-3) for r in rows)
+    assert "kappa" in format_table(rows)
