@@ -164,11 +164,7 @@ def validate_saltation(table: dict) -> SaltationConfig:
 def load_saltation_case(case_dir: Path) -> tuple[DemConfig, SaltationConfig]:
     """``[dem]`` and ``[saltation]`` tables of a DEM saltation case directory."""
     case_dir = Path(case_dir)
-    path = case_dir / "case.toml"
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError("case", f"{path} not found") from None
+    data = _read_case_file(case_dir)
     unknown = set(data) - {"dem", "saltation"}
     if unknown:
         raise InputError(sorted(unknown)[0], "unknown table; valid tables: dem, saltation")
@@ -186,11 +182,14 @@ def validate(table: dict, case_dir: Path = DEFAULT_CASE) -> DemConfig:
 def load_case(case_dir: Path = DEFAULT_CASE) -> DemConfig:
     """Read ``case.toml`` of a DEM case directory and validate its ``[dem]`` table."""
     case_dir = Path(case_dir)
+    return validate(_read_case_file(case_dir).get("dem", {}), case_dir)
+
+
+def _read_case_file(case_dir: Path) -> dict:
     path = case_dir / "case.toml"
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise InputError("case", f"{path} not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError("case", f"{path}: {exc}") from None
-    return validate(data.get("dem", {}), case_dir)

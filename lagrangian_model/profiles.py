@@ -33,8 +33,8 @@ def tabulated_kernel(y, p):
     """Monotone piecewise-cubic (PCHIP) table with a log-law continuation below its first point.
 
     p = [n, y0, y_1..y_n, then 4 (n-1) cubic coefficients by interval]. Below y_1:
-    U = U_1 ln(y/y0)/ln(y_1/y0) (a log law with origin y0 through the first point);
-    above y_n: U_n.
+    U = U_1 ln(y/y0)/ln(y_1/y0) (a log law with origin y0 through the first point), or,
+    for y0 = 0 (a profile resolved to the wall), U = U_1 y/y_1; above y_n: U_n.
     """
     n = int(p[0])
     y0 = p[1]
@@ -44,6 +44,8 @@ def tabulated_kernel(y, p):
         return 0.0, 0.0
     if y < ys[0]:
         u1 = coeffs[3]
+        if y0 == 0.0:
+            return u1 * y / ys[0], u1 / ys[0]
         scale = u1 / math.log(ys[0] / y0)
         return scale * math.log(y / y0), scale / y
     if y >= ys[n - 1]:
@@ -96,7 +98,11 @@ class LogLawProfile(Profile):
 
 
 class TabulatedProfile(Profile):
-    """Profile from (y, U) points (cell centres), monotone cubic interpolation (PCHIP)."""
+    """Profile from (y, U) points (cell centres), monotone cubic interpolation (PCHIP).
+
+    ``y0`` (m) is the origin of the log-law continuation below the first point; 0 means the
+    table is resolved down to the wall and continues linearly to U(0) = 0.
+    """
 
     kernel = staticmethod(tabulated_kernel)
     name = "table"
@@ -112,8 +118,9 @@ class TabulatedProfile(Profile):
             raise InputError("flow.table", "contains non-finite values")
         if np.any(np.diff(y) <= 0):
             raise InputError("flow.table", "y must be strictly increasing")
-        if not 0 < y0 < y[0]:
-            raise InputError("flow.table", f"y0 = {y0} must lie in (0, first point {y[0]}) m")
+        if not 0 <= y0 < y[0]:
+            raise InputError("flow.table", f"y0 = {y0} must lie in [0, first point {y[0]}) m "
+                                           "(0: the table is resolved to the wall)")
         if u[0] <= 0:
             raise InputError("flow.table", "U at the first point must be > 0")
         self.y, self.u, self.y0 = y, u, y0

@@ -7,11 +7,12 @@ edge, so the model package never touches files or subprocesses.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from lagrangian_model.errors import InputError
 from lagrangian_model.model import SaltationModel
-from lagrangian_model.scene import default_scene, load_case
+from lagrangian_model.scene import load_case
 
 DEFAULT_CASE = Path(__file__).resolve().parent.parent / "cases" / "lee_hsu_run4"
 
@@ -54,8 +55,7 @@ def _set(d: dict, path: str, value) -> None:
 
 def scene_from_args(args):
     """Case file (or the default case) with the command-line overrides applied, validated."""
-    case = args.case if args.case is not None else DEFAULT_CASE
-    scene = load_case(case) if case is not None else default_scene()
+    scene = load_case(args.case if args.case is not None else DEFAULT_CASE)
     overrides: dict = {}
     for flag, path, convert, _ in _OPTIONS:
         raw = getattr(args, flag.lstrip("-").replace("-", "_"))
@@ -79,12 +79,16 @@ def profile_for(scene):
         return None
     from lagrangian_model.profiles import TabulatedProfile
     base = Path(scene.source).parent if scene.source else Path.cwd()
-    y0 = scene.flow["roughness"] * __import__("math").exp(-scene.flow["kappa"] * scene.flow["B"])
+    y0 = scene.flow["roughness"] * math.exp(-scene.flow["kappa"] * scene.flow["B"])
     if kind == "table":
         return TabulatedProfile.from_csv(base / scene.flow["table"], y0)
     from scripts.openfoam.profile import ensure_profile
     info = ensure_profile(base / scene.flow["openfoam_case"])
-    return TabulatedProfile.from_csv(info["profile_csv"], info["y0_m"])
+    profile = TabulatedProfile.from_csv(info["profile_csv"], 0.0)
+    if info["y0_m"] < profile.y[0]:
+        # wall-function mesh: continue below the first cell centre with the fitted log law
+        profile = TabulatedProfile(profile.y, profile.u, info["y0_m"])
+    return profile
 
 
 def model_from_args(args) -> SaltationModel:

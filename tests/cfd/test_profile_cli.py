@@ -57,3 +57,23 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, edit, field):
     captured = capsys.readouterr()
     assert captured.out == ""
     assert field in captured.err and "Traceback" not in captured.err
+
+
+@pytest.mark.openfoam
+def test_openfoam_profile_round_trips_into_the_model(openfoam_binaries, tmp_path, capsys):
+    """flow.kind = "openfoam": the run's cell-centre table feeds the model's profile exactly."""
+    from lagrangian_model.scene import load_case
+    from scripts.openfoam.profile import ensure_profile
+    from scripts.scene_options import profile_for
+
+    case = small_case(tmp_path)
+    scene = load_case(case)
+    profile = profile_for(scene)
+    info = ensure_profile(case)
+    data = np.loadtxt(info["profile_csv"], delimiter=",", skiprows=1)
+    np.testing.assert_allclose(profile.velocity(data[:, 0]), data[:, 1], rtol=1e-12)
+    # below the first cell centre: the fitted log law's origin y0
+    assert profile.velocity(info["y0_m"] * 0.99)[0] == 0.0
+    assert main(["hop", "--case", str(case), "--json"]) == 0
+    hop = json.loads(capsys.readouterr().out)
+    assert 5 < hop["length_D"] < 40 and hop["height_D"] > 0

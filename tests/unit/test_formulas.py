@@ -63,3 +63,9 @@ def test_tabulated_profile_rejects_bad_tables():
         TabulatedProfile([1e-3, 5e-4, 2e-3], [0.1, 0.2, 0.3], 1e-5)
     with pytest.raises(InputError, match="y0"):
         TabulatedProfile([1e-3, 2e-3, 3e-3], [0.1, 0.2, 0.3], 2e-3)
+
+
+def test_table_resolved_to_the_wall_continues_linearly():
+    t = TabulatedProfile([1e-5, 2e-5, 4e-5, 1e-4], [0.01, 0.02, 0.04, 0.08], 0.0)
+    np.testing.assert_allclose(t.velocity([0.0, 5e-6, 1e-5]), [0.0, 0.005, 0.01])
+    np.testing.assert_allclose(t.gradient([5e-6]), [1000.0])
