@@ -7,10 +7,17 @@ import numpy as np
 
 @numba.njit
 def evaluate_split_many(split, p, states, repeats):
-    """Evaluate ``split`` on every row of ``states`` ``repeats`` times; returns a checksum."""
+    """Evaluate ``split`` on every row of ``states`` ``repeats`` times; returns a checksum.
+
+    Each repeat shifts the streamwise velocity by a tiny amount, so the compiler cannot
+    hoist the evaluations out of the repeat loop.
+    """
     acc = 0.0
-    for _ in range(repeats):
+    s = np.empty(states.shape[1])
+    for r in range(repeats):
         for i in range(states.shape[0]):
-            ax, ay, beta, uf = split(0.0, states[i], p)
+            s[:] = states[i]
+            s[2] += 1e-9 * r
+            ax, ay, beta, uf = split(0.0, s, p)
             acc += ax + ay + beta + uf
     return acc
