@@ -70,11 +70,16 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write("saltation: interrupted\n")
         return 130
     if args.json:
-        sys.stdout.write(json.dumps(result, indent=2, sort_keys=True, allow_nan=False) + "\n")
+        text = json.dumps(result, indent=2, sort_keys=True, allow_nan=False)
     elif hasattr(module, "render"):
-        sys.stdout.write(module.render(result) + "\n")
+        text = module.render(result)
     else:
-        sys.stdout.write(json.dumps(result, indent=2, sort_keys=True) + "\n")
+        text = json.dumps(result, indent=2, sort_keys=True)
+    try:
+        sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
+        sys.stderr.close()
     return 0
 
 

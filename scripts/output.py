@@ -58,8 +58,17 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def debian_package_version(name: str) -> str | None:
+    """Installed version of a Debian package (e.g. openfoam, liggghts), or None."""
+    try:
+        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", name], capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
 def provenance(case_file: Path | None, seed: int | None, extra: dict | None = None) -> dict:
-    """Provenance record: case hash, code version, package versions, seed, command line."""
+    """Provenance record: case hash, code version, package and solver versions, seed, command line."""
     packages = {}
     for name in ("numpy", "scipy", "numba", "meshio", "pyvista", "matplotlib"):
         try:
@@ -70,6 +79,7 @@ def provenance(case_file: Path | None, seed: int | None, extra: dict | None = No
         "code_version": code_version(),
         "python": platform.python_version(),
         "packages": packages,
+        "solvers": {name: debian_package_version(name) for name in ("openfoam", "liggghts")},
         "seed": seed,
         "command_line": sys.argv,
         "case_file": str(case_file) if case_file else None,

@@ -47,13 +47,13 @@ def dopri5_step(split, p, t, s, f, h, work, cfg):
         for i in range(N_STATE):
             acc = 0.0
             for j in range(stage):
-                acc += A[stage, j] * work[4 + j][i]
+                acc += A[stage, j] * work[4 + j, i]
             y[i] = s[i] + h * acc
         derivative(split, p, t + C[stage] * h, y, work[4 + stage])
     for i in range(N_STATE):
         acc = 0.0
         for j in range(6):
-            acc += B[j] * work[4 + j][i]
+            acc += B[j] * work[4 + j, i]
         y[i] = s[i] + h * acc
     derivative(split, p, t + h, y, work[10])
     work[1][:] = work[10]
@@ -61,7 +61,7 @@ def dopri5_step(split, p, t, s, f, h, work, cfg):
     for i in range(N_STATE):
         acc = 0.0
         for j in range(7):
-            acc += E[j] * work[4 + j][i]
+            acc += E[j] * work[4 + j, i]
         err[i] = h * acc
     return error_norm(err, s, y, cfg), 6
 
@@ -74,5 +74,5 @@ def dopri5_dense(s, f, work, h, theta, out):
         acc = 0.0
         for j in range(7):
             b = P[j, 0] * powers[0] + P[j, 1] * powers[1] + P[j, 2] * powers[2] + P[j, 3] * powers[3]
-            acc += b * work[4 + j][i]
+            acc += b * work[4 + j, i]
         out[i] = s[i] + h * acc
