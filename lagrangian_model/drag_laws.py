@@ -9,7 +9,7 @@ import math
 import numba
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def schiller_naumann_cd_re(re):
     """C_D * Re of Schiller & Naumann (1933): 24 (1 + 0.15 Re^0.687) up to Re = 1000, 0.44 Re above."""
     if re <= 1000.0:
@@ -17,7 +17,7 @@ def schiller_naumann_cd_re(re):
     return 0.44 * re
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def cheng2009_cd_re(re):
     """C_D * Re of Cheng (2009): 24 (1 + 0.27 Re)^0.43 + 0.47 Re [1 - exp(-0.04 Re^0.38)]."""
     return 24.0 * (1.0 + 0.27 * re) ** 0.43 + 0.47 * re * (1.0 - math.exp(-0.04 * re**0.38))
@@ -37,7 +37,7 @@ _MA_COEFFS = (
 )
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def morsi_alexander_cd_re(re):
     """C_D * Re of Morsi & Alexander (1972), piecewise a1 Re + a2 + a3/Re; Re > 5e4 uses the last piece."""
     for i in range(len(_MA_BOUNDS)):

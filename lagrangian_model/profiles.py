@@ -14,7 +14,7 @@ import numpy as np
 from .errors import InputError
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def loglaw_kernel(y, p):
     """Log law (seed eq. 14) U = U*/kappa ln(y/y0), 0 for y <= y0, held at U(H) above the depth.
 
@@ -28,7 +28,7 @@ def loglaw_kernel(y, p):
     return ustar / kappa * math.log(y / y0), ustar / (kappa * y)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def tabulated_kernel(y, p):
     """Monotone piecewise-cubic (PCHIP) table with a log-law continuation below its first point.
 

@@ -29,7 +29,7 @@ import numba
 from {profile_module} import {profile_kernel} as prof
 {imports}
 
-@numba.njit(inline="always")
+@numba.njit(inline="always", error_model="numpy")
 def split(t, s, p):
     pprof = p[{prof_lo}:{prof_hi}]
     uf, dudy = prof(s[1], pprof)

@@ -12,7 +12,7 @@ from .base import Effect
 
 
 def _make_kernel(cd_re):
-    @numba.njit(inline="always")
+    @numba.njit(inline="always", error_model="numpy")
     def drag_kernel(prof, pprof, t, s, uf, dudy, p, k):
         rho, d, nu = p[k], p[k + 1], p[k + 2]
         urx = uf - s[2]

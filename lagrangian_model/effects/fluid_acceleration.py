@@ -11,7 +11,7 @@ import numpy as np
 from .base import Effect
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def fluid_acceleration_kernel(prof, pprof, t, s, uf, dudy, p, k):
     return p[k] * dudy * s[3], 0.0, 0.0
 

@@ -13,7 +13,7 @@ import numpy as np
 from .base import Effect
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def gravity_kernel(prof, pprof, t, s, uf, dudy, p, k):
     return p[k], p[k + 1], 0.0
 

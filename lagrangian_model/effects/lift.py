@@ -23,7 +23,7 @@ from .base import Effect
 _UR_FLOOR = 1e-9  # m/s
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _magnitude(prof, pprof, s, p, k):
     rho, d, cl = p[k], p[k + 1], p[k + 2]
     u = s[2]
@@ -32,7 +32,7 @@ def _magnitude(prof, pprof, s, p, k):
     return 0.75 * cl * rho / d * ((u_top - u) ** 2 - (u_bot - u) ** 2)
 
 
-@numba.njit(inline="always")
+@numba.njit(inline="always", error_model="numpy")
 def lift_relative_normal(prof, pprof, t, s, uf, dudy, p, k):
     magnitude = _magnitude(prof, pprof, s, p, k)
     urx = uf - s[2]
@@ -41,7 +41,7 @@ def lift_relative_normal(prof, pprof, t, s, uf, dudy, p, k):
     return magnitude * v / norm, magnitude * urx / norm, 0.0
 
 
-@numba.njit(inline="always")
+@numba.njit(inline="always", error_model="numpy")
 def lift_bed_normal(prof, pprof, t, s, uf, dudy, p, k):
     return 0.0, _magnitude(prof, pprof, s, p, k), 0.0
 

@@ -34,7 +34,7 @@ from ..errors import InputError
 from ..mean_impulse import mean_impulse, sphere_mass
 from .base import Effect
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def particle_collisions_kernel(prof, pprof, t, s, uf, dudy, p, k):
     if s[3] >= 0.0:
         return p[k], p[k + 1], 0.0

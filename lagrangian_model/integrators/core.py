@@ -13,6 +13,10 @@ The driver integrates one hop: it stops at the bed contact (the centre coming do
 cfg[Y_CONTACT]), located by root finding on the dense output, and finds the peak height
 the same way. A grain launched below the contact height that falls back before clearing
 it meets the bed at its peak (its height is then below zero). States are [x, y, u, v].
+
+All compiled code uses ``error_model="numpy"``: a division by zero gives inf/NaN, which the
+driver's finiteness check turns into a clear failure, instead of an exception check in every
+division (that check cost about a quarter of the hot loop's time).
 """
 from __future__ import annotations
 
@@ -51,7 +55,7 @@ N_WORK_ROWS = 12  # row 11: scratch for the error estimate
 N_STATE = 4
 
 
-@numba.njit(inline="always")
+@numba.njit(inline="always", error_model="numpy")
 def derivative(split, p, t, s, out):
     """ds/dt = [u, v, ax + beta (uf - u), ay - beta v]; returns the relaxation rate beta (1/s)."""
     ax, ay, beta, uf = split(t, s, p)
@@ -62,7 +66,7 @@ def derivative(split, p, t, s, out):
     return beta
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def error_norm(err, s, s_new, cfg):
     """RMS of err / (atol + rtol max(|s|, |s_new|)), positions and velocities scaled apart."""
     total = 0.0
@@ -73,7 +77,7 @@ def error_norm(err, s, s_new, cfg):
     return math.sqrt(total / N_STATE)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def hermite(s, f, s_new, f_new, h, theta, out):
     """Cubic Hermite interpolation of each component from values and slopes at both ends."""
     t2 = theta * theta
@@ -86,12 +90,14 @@ def hermite(s, f, s_new, f_new, h, theta, out):
         out[i] = h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def _locate(dense, s, f, work, h, comp, target, tmp, a, ga):
     """theta in (a, 1] where dense(theta)[comp] = target, given ga = g(a) and a sign change
     up to theta = 1 (Illinois variant of regula falsi)."""
     b = 1.0
     gb = work[0][comp] - target
+    # converged when |g| is 1e-12 of its bracket values (a relative 1e-12 in the located time)
+    g_tol = 1e-12 * max(abs(ga), abs(gb))
     side = 0
     for _ in range(100):
         if gb == ga:
@@ -112,12 +118,12 @@ def _locate(dense, s, f, work, h, comp, target, tmp, a, ga):
             if side == 1:
                 gb *= 0.5
             side = 1
-        if abs(b - a) < 1e-14 or gc == 0.0:
+        if abs(b - a) < 1e-14 or abs(gc) <= g_tol:
             break
     return b
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _finite(x):
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
@@ -125,7 +131,7 @@ def _finite(x):
     return True
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def drive_hop(start, step, dense, split, p, s0, cfg, traj):
     """Integrate one hop from state s0; record accepted steps into traj (rows t,x,y,u,v)."""
     res = np.zeros(N_RESULT)
@@ -252,7 +258,7 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
     return res
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def drive_ensemble(start, step, dense, split, p, states, cfg):
     """First hops of many grains (rows of ``states``) in one call; one result row each."""
     n = states.shape[0]

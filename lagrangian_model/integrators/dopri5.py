@@ -33,12 +33,12 @@ P = np.array([
 ])
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def dopri5_start(split, p, t, s, f, work):
     derivative(split, p, t, s, f)
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def dopri5_step(split, p, t, s, f, h, work, cfg):
     # stages K1..K7 in work[4:11]; K1 = f
     work[4][:] = f
@@ -66,7 +66,7 @@ def dopri5_step(split, p, t, s, f, h, work, cfg):
     return error_norm(err, s, y, cfg), 6
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def dopri5_dense(s, f, work, h, theta, out):
     t2 = theta * theta
     powers = (theta, t2, t2 * theta, t2 * t2)

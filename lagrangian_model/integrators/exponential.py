@@ -17,7 +17,7 @@ import numpy as np
 from .core import N_STATE, error_norm, hermite
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _frozen(s, ax, ay, beta, uf, tau, out):
     """Exact state after tau of du/dt = ax + beta (uf - u), dv/dt = ay - beta v, dx/dt = u."""
     bt = beta * tau
@@ -36,7 +36,7 @@ def _frozen(s, ax, ay, beta, uf, tau, out):
     out[3] = s[3] + tau * phi1 * gy
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def _store_split(split, p, t, s, row, f):
     ax, ay, beta, uf = split(t, s, p)
     row[0], row[1], row[2], row[3] = ax, ay, beta, uf
@@ -46,12 +46,12 @@ def _store_split(split, p, t, s, row, f):
     f[3] = ay - beta * s[3]
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def exponential_start(split, p, t, s, f, work):
     _store_split(split, p, t, s, work[2], f)
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def exponential_step(split, p, t, s, f, h, work, cfg):
     c0 = work[2]
     mid, low = work[4], work[5]
@@ -66,6 +66,6 @@ def exponential_step(split, p, t, s, f, h, work, cfg):
     return max(error_norm(err, s, work[0], cfg), 0.0), 2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def exponential_dense(s, f, work, h, theta, out):
     hermite(s, f, work[0], work[1], h, theta, out)

@@ -13,12 +13,12 @@ from .core import N_STATE, derivative, hermite
 STABILITY_LIMIT = 2.5
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def rk4_start(split, p, t, s, f, work):
     work[2][0] = derivative(split, p, t, s, f)
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def rk4_step(split, p, t, s, f, h, work, cfg):
     if work[2][0] * h > STABILITY_LIMIT:
         return -1.0, 0
@@ -38,6 +38,6 @@ def rk4_step(split, p, t, s, f, h, work, cfg):
     return 0.0, 4
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def rk4_dense(s, f, work, h, theta, out):
     hermite(s, f, work[0], work[1], h, theta, out)

@@ -5,7 +5,7 @@ import numba
 import numpy as np
 
 
-@numba.njit
+@numba.njit(error_model="numpy")
 def evaluate_split_many(split, p, states, repeats):
     """Evaluate ``split`` on every row of ``states`` ``repeats`` times; returns a checksum.
 
