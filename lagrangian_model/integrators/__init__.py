@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from . import core
@@ -44,13 +45,35 @@ class Integrator:
     def hop(self, split, p, s0, cfg, traj_rows: int = 0):
         """One hop from s0; returns (result row, trajectory array rows t,x,y,u,v)."""
         traj = np.zeros((traj_rows, 5))
-        res = core.drive_hop(self.start, self.step, self.dense, split, p, np.asarray(s0, float), cfg, traj)
+        res = _bound(self, split, "hop")(p, np.asarray(s0, float), cfg, traj)
         return res, traj[: int(res[core.R_NTRAJ])]
 
     def ensemble(self, split, p, states, cfg) -> np.ndarray:
         """First hops of many grains in one compiled call: one result row per state."""
-        return core.drive_ensemble(self.start, self.step, self.dense, split, p,
-                                   np.ascontiguousarray(states, dtype=float), cfg)
+        return _bound(self, split, "ensemble")(p, np.ascontiguousarray(states, dtype=float), cfg)
+
+
+_BOUND: dict = {}
+
+
+def _bound(integrator: Integrator, split, kind: str):
+    """The driver with this method's kernels and this right-hand side bound in, compiled once.
+
+    Calling a compiled function with compiled functions as arguments costs ~20 us of
+    dispatch per call; bound in as constants, a call takes only arrays.
+    """
+    key = (integrator.name, split, kind)
+    func = _BOUND.get(key)
+    if func is None:
+        start, step, dense = integrator.start, integrator.step, integrator.dense
+        if kind == "hop":
+            def bound(p, s0, cfg, traj):
+                return core.drive_hop(start, step, dense, split, p, s0, cfg, traj)
+        else:
+            def bound(p, states, cfg):
+                return core.drive_ensemble(start, step, dense, split, p, states, cfg)
+        func = _BOUND[key] = numba.njit(error_model="numpy")(bound)
+    return func
 
 
 INTEGRATORS = {
