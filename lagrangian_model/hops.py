@@ -29,25 +29,39 @@ class HopSequence:
 
     def statistics(self, ustar: float) -> dict:
         """Mean and standard deviation of length/D, height/D, duration (s), velocity/U* after hop 1."""
-        later = self.hops[1:]
-        d = later[0].diameter_m if later else 1.0
+        return pooled_statistics([self], ustar)
 
-        def stat(values):
-            a = np.asarray(values, dtype=float)
-            return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if len(a) > 1 else 0.0}
 
-        return {
-            "hops": len(later),
-            "length_D": stat([h.length_m / d for h in later]),
-            "height_D": stat([h.height_m / d for h in later]),
-            "duration_s": stat([h.duration_s for h in later]),
-            "velocity_ustar": stat([h.mean_velocity / ustar for h in later]),
-            "impact_angle_deg": stat([h.impact_angle_deg for h in later]),
-            "deposits": self.deposits,
-            "failed_launches": self.failed_launches,
-            "deposition_rate": self.deposits / max(len(later), 1),
-            "first_hop": self.hops[0].as_dict(),
-        }
+def pooled_statistics(sequences: list[HopSequence], ustar: float) -> dict:
+    """Statistics over the hops after the first of every grain's sequence (an ensemble)."""
+    later = [h for seq in sequences for h in seq.hops[1:]]
+    d = later[0].diameter_m if later else 1.0
+
+    def stat(values):
+        a = np.asarray(values, dtype=float)
+        if a.size == 0:
+            return {"mean": None, "std": None}
+        return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if len(a) > 1 else 0.0}
+
+    deposits = sum(seq.deposits for seq in sequences)
+    return {
+        "hops": len(later),
+        "grains": len(sequences),
+        "length_D": stat([h.length_m / d for h in later]),
+        "height_D": stat([h.height_m / d for h in later]),
+        "duration_s": stat([h.duration_s for h in later]),
+        "velocity_ustar": stat([h.mean_velocity / ustar for h in later]),
+        "impact_angle_deg": stat([h.impact_angle_deg for h in later]),
+        "deposits": deposits,
+        "failed_launches": sum(seq.failed_launches for seq in sequences),
+        "deposition_rate": deposits / max(len(later), 1),
+        "first_hop": sequences[0].hops[0].as_dict(),
+    }
+
+
+def grain_generators(seed: int, n_grains: int) -> list[np.random.Generator]:
+    """One independent random stream per grain from one seed (SeedSequence.spawn)."""
+    return [np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(n_grains)]
 
 
 def run_hops(model, n_hops: int, rng: np.random.Generator, record: bool = False, progress=None) -> HopSequence:

@@ -41,5 +41,31 @@ def run(args) -> dict:
                 "dt_s": result.dt, "steps": result.steps, "wall_time_s": result.wall_time,
                 "run_dir": str(workdir),
                 "literature": literature.hop_fits(cfg.diameter, cfg.density / flow.fluid_density, flow.viscosity,
-                                                  flow.ustar)})
+                                                  flow.ustar),
+                "model": model_statistics(cfg, flow, args.seed, max(out["hops"], 200))})
     return out
+
+
+def model_statistics(cfg, flow, seed: int, n_hops: int) -> dict:
+    """``saltation hops`` for the DEM scene: same grain, log law, drag, bed-normal lift and
+    submerged weight, no added mass (as in the DEM forcing), splash bed with the DEM's e and f."""
+    import numpy as np
+
+    from lagrangian_model.hops import run_hops
+    from lagrangian_model.model import SaltationModel
+    from lagrangian_model.scene import scene_from_dict
+
+    scene = scene_from_dict({
+        "grain": {"diameter": cfg.diameter, "density": cfg.density},
+        "fluid": {"density": flow.fluid_density, "viscosity": flow.viscosity},
+        "flow": {"ustar": flow.ustar, "roughness": flow.roughness, "B": flow.B, "kappa": flow.kappa},
+        "initial": {"height_D": flow.initial_height, "u_ustar": flow.initial_velocity,
+                    "v_ustar": flow.initial_velocity},
+        "effects": {"names": ["drag", "lift", "gravity"],
+                    "lift": {"coefficient": flow.lift_coefficient, "direction": "bed_normal"}},
+        "bed": {"model": "splash", "restitution": flow.restitution, "friction": flow.friction},
+    })
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+    stats = run_hops(SaltationModel(scene), n_hops, rng).statistics(flow.ustar)
+    keys = ("hops", "length_D", "height_D", "duration_s", "velocity_ustar", "deposition_rate")
+    return {k: stats[k] for k in keys} | {"effects": ["drag", "lift", "gravity"], "bed": "splash"}

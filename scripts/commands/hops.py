@@ -8,10 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from lagrangian_model.errors import InputError
-from lagrangian_model.hops import run_hops
+from lagrangian_model.hops import grain_generators, pooled_statistics, run_hops
 from lagrangian_model.io import plot_trajectory, write_trajectory_vtk
 from lagrangian_model.threshold import transport_stage
 from scripts.output import atomic_directory, provenance, write_json
@@ -26,6 +24,8 @@ def add_arguments(parser) -> None:
     add_scene_arguments(parser)
     parser.add_argument("--hops", type=int, default=None, help="hops after the first one (default: run.hops)")
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: run.seed)")
+    parser.add_argument("--grains", type=int, default=1,
+                        help="independent grains, one random stream each from the seed (default 1)")
     parser.add_argument("--out", type=Path, default=None, help="write summary, plot and VTK here")
 
 
@@ -38,6 +38,8 @@ def run(args) -> dict:
         raise InputError("--hops", f"must be >= 1, got {n}")
     if seed < 0:
         raise InputError("--seed", f"must be >= 0, got {seed}")
+    if args.grains < 1:
+        raise InputError("--grains", f"must be >= 1, got {args.grains}")
     stage = transport_stage(scene)
     base = {"effects": list(scene.effect_names), "bed_model": scene.bed["model"], "seed": seed,
             "integrator": model.method, "transport": stage}
@@ -45,10 +47,15 @@ def run(args) -> dict:
         return {**base, "hops": 0, "below_threshold": True,
                 "message": (f"U* = {scene.flow['ustar']:.4g} m/s is below the threshold of motion "
                             f"U*c = {stage['ustar_critical']:.4g} m/s (Soulsby & Whitehouse 1997): no saltation")}
-    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-    bar = Progress(n + 1, "hops", enabled=not args.json)
-    seq = run_hops(model, n, rng, record=args.out is not None, progress=bar.update)
-    result = {**base, **seq.statistics(scene.flow["ustar"]), "below_threshold": False}
+    bar = Progress(args.grains * (n + 1), "hops", enabled=not args.json)
+    sequences = []
+    for g, rng in enumerate(grain_generators(seed, args.grains)):
+        # the first grain's trajectory is recorded for the plot and the VTK file
+        record = args.out is not None and g == 0
+        sequences.append(run_hops(model, n, rng, record=record,
+                                  progress=lambda i, g=g: bar.update(g * (n + 1) + i)))
+    seq = sequences[0]
+    result = {**base, **pooled_statistics(sequences, scene.flow["ustar"]), "below_threshold": False}
     if args.out is not None:
         with atomic_directory(args.out) as tmp:
             write_json(tmp / "summary.json", result)
@@ -65,7 +72,7 @@ def render(r: dict) -> str:
         return r["message"]
     rows = [(k, f"{r[k]['mean']:.4g}", f"{r[k]['std']:.3g}")
             for k in ("length_D", "height_D", "duration_s", "velocity_ustar", "impact_angle_deg")]
-    head = (f"{r['hops']} hops after the first, bed '{r['bed_model']}', seed {r['seed']}, "
+    head = (f"{r['hops']} hops after the first ({r['grains']} grain(s)), bed '{r['bed_model']}', seed {r['seed']}, "
             f"U*/U*c = {r['transport']['ustar_ratio']:.2f}, deposits {r['deposits']}")
     text = head + "\n" + format_table(("quantity", "mean", "std"), rows)
     if "out" in r:

@@ -105,3 +105,14 @@ def test_console_script_has_no_traceback_on_bad_input():
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "grain.diameter" in proc.stderr
     assert proc.stdout == ""
+
+
+def test_hops_ensemble_of_grains_pools_independent_streams(capsys):
+    _, out, _ = run_cli(capsys, "hops", "--json", "--hops", "10", "--grains", "3", "--seed", "4")
+    r = json.loads(out)
+    assert r["grains"] == 3 and r["hops"] == 30
+    _, out1, _ = run_cli(capsys, "hops", "--json", "--hops", "10", "--grains", "1", "--seed", "4")
+    one = json.loads(out1)
+    # grain 0 of the ensemble is the single-grain run: same first stream from the same seed
+    assert one["first_hop"] == r["first_hop"]
+    assert one["length_D"] != r["length_D"]

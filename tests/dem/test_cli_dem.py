@@ -28,6 +28,10 @@ def test_dem_hops_json(liggghts_binary, capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["grains"] == 3 and result["hops"] >= 1
     assert result["length_D"]["mean"] > 0.0 and result["velocity_ustar"]["mean"] > 0.0
+    # the Lagrangian model of the same scene, side by side
+    model = result["model"]
+    assert model["hops"] >= 200 and model["effects"] == ["drag", "lift", "gravity"]
+    assert 1.0 < model["length_D"]["mean"] < 100.0 and model["velocity_ustar"]["mean"] > 0.0
 
 
 def test_dem_hops_bad_input_exits_2(capsys):
