@@ -7,7 +7,7 @@ duration run from the launch to the bed contact (centre back at bed.contact_heig
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -25,8 +25,22 @@ class Hop:
     diameter_m: float
     n_rhs: int
     n_accepted: int
-    n_rejected: int
+    n_rejected: int | None            # None where the backend does not count them (solve_ivp)
     trajectory: np.ndarray | None = field(default=None, repr=False)
+    cleared_bed: bool = True          # False: launched below the contact height and fell back
+
+    def shifted(self, dx: float) -> "Hop":
+        """The same hop moved dx (m) downstream."""
+        if dx == 0.0:
+            return self
+        launch, impact = self.launch.copy(), self.impact.copy()
+        launch[0] += dx
+        impact[0] += dx
+        traj = None
+        if self.trajectory is not None:
+            traj = self.trajectory.copy()
+            traj[:, 1] += dx
+        return replace(self, launch=launch, impact=impact, trajectory=traj)
 
     @property
     def length_m(self) -> float:
@@ -64,6 +78,7 @@ class Hop:
             "launch_velocity_m_s": [float(self.launch[2]), float(self.launch[3])],
             "impact_velocity_m_s": [float(self.impact[2]), float(self.impact[3])],
             "n_rhs": self.n_rhs, "n_accepted": self.n_accepted, "n_rejected": self.n_rejected,
+            "cleared_bed": self.cleared_bed,
         }
 
 
@@ -79,4 +94,5 @@ def hop_from_result(launch, res: np.ndarray, diameter: float, trajectory=None) -
         n_accepted=int(res[core.R_NACC]),
         n_rejected=int(res[core.R_NREJ]),
         trajectory=trajectory,
+        cleared_bed=not res[core.R_LAUNCH_FAILED],
     )

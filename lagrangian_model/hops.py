@@ -1,8 +1,10 @@
 """Successive hops of one grain: integrate to the bed, ask the bed model for the rebound, repeat.
 
-The first hop starts from the scene's initial condition; statistics are taken over the
-hops that follow it (each launched by a bed collision, or by a fresh start after a
-deposition), so the artificial launch does not bias continuous-saltation numbers.
+A hop either starts from the scene's initial condition (the first one, and a fresh start
+after a deposition) or is launched by a bed rebound. Continuous-saltation statistics are
+taken over the rebound-launched hops only, so the artificial launch does not bias them.
+A launch that falls back before clearing the contact height is not a hop: the grain rests
+in the bed and starts afresh.
 """
 from __future__ import annotations
 
@@ -19,43 +21,54 @@ MAX_FAILED_LAUNCHES = 100  # in a row, before the grain is declared unable to le
 
 @dataclass
 class HopSequence:
-    """The hops of one grain (the first one included) and the number of depositions."""
+    """The hops of one grain, which of them a bed rebound launched, and the bed's verdicts."""
 
-    hops: list[Hop]
+    hops: list[Hop] = field(default_factory=list)
+    launched_by_bed: list[bool] = field(default_factory=list)
     deposits: int = 0
     failed_launches: int = 0
     resamples: int = 0
     alphas: list = field(default_factory=list)
 
+    def saltation_hops(self) -> list[Hop]:
+        """The hops launched by a bed rebound (the continuous-saltation sample)."""
+        return [h for h, by_bed in zip(self.hops, self.launched_by_bed) if by_bed]
+
     def statistics(self, ustar: float) -> dict:
-        """Mean and standard deviation of length/D, height/D, duration (s), velocity/U* after hop 1."""
+        """Mean and standard deviation of length/D, height/D, duration (s), velocity/U*."""
         return pooled_statistics([self], ustar)
 
 
+def _stat(values) -> dict:
+    a = np.asarray(values, dtype=float)
+    if a.size == 0:
+        return {"mean": None, "std": None}
+    return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if a.size > 1 else 0.0}
+
+
 def pooled_statistics(sequences: list[HopSequence], ustar: float) -> dict:
-    """Statistics over the hops after the first of every grain's sequence (an ensemble)."""
-    later = [h for seq in sequences for h in seq.hops[1:]]
-    d = later[0].diameter_m if later else 1.0
+    """Statistics over the rebound-launched hops of every grain's sequence (an ensemble).
 
-    def stat(values):
-        a = np.asarray(values, dtype=float)
-        if a.size == 0:
-            return {"mean": None, "std": None}
-        return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if len(a) > 1 else 0.0}
-
+    ``deposition_rate`` is depositions per bed impact. With no sequence (or no rebound-launched
+    hop) the statistics are ``{"mean": None, "std": None}``.
+    """
+    sample = [h for seq in sequences for h in seq.saltation_hops()]
+    impacts = sum(len(seq.hops) for seq in sequences)
     deposits = sum(seq.deposits for seq in sequences)
+    d = sample[0].diameter_m if sample else 1.0
     return {
-        "hops": len(later),
+        "hops": len(sample),
+        "hops_simulated": impacts,
         "grains": len(sequences),
-        "length_D": stat([h.length_m / d for h in later]),
-        "height_D": stat([h.height_m / d for h in later]),
-        "duration_s": stat([h.duration_s for h in later]),
-        "velocity_ustar": stat([h.mean_velocity / ustar for h in later]),
-        "impact_angle_deg": stat([h.impact_angle_deg for h in later]),
+        "length_D": _stat([h.length_m / d for h in sample]),
+        "height_D": _stat([h.height_m / d for h in sample]),
+        "duration_s": _stat([h.duration_s for h in sample]),
+        "velocity_ustar": _stat([h.mean_velocity / ustar for h in sample]),
+        "impact_angle_deg": _stat([h.impact_angle_deg for h in sample]),
         "deposits": deposits,
         "failed_launches": sum(seq.failed_launches for seq in sequences),
-        "deposition_rate": deposits / max(len(later), 1),
-        "first_hop": sequences[0].hops[0].as_dict(),
+        "deposition_rate": deposits / impacts if impacts else None,
+        "first_hop": sequences[0].hops[0].as_dict() if sequences and sequences[0].hops else None,
     }
 
 
@@ -65,37 +78,36 @@ def grain_generators(seed: int, n_grains: int) -> list[np.random.Generator]:
 
 
 def run_hops(model, n_hops: int, rng: np.random.Generator, record: bool = False, progress=None) -> HopSequence:
-    """``n_hops`` hops after the first one; ``progress(i)`` is called after each hop if given."""
+    """The first hop and ``n_hops`` more; ``progress(i)`` is called after hop i if given."""
     bed = make_bed(model.scene)
     start = model.initial_state()
-    seq = HopSequence(hops=[])
-    state = start
+    seq = HopSequence()
+    state, by_bed = start, False
     failed_in_a_row = 0
     while len(seq.hops) < n_hops + 1:
         hop = model.hop(state, record=record)
-        if hop.impact[3] >= 0.0:
-            # the grain fell back before clearing the contact height: it rests in the bed;
-            # not a hop. A new one starts from the initial condition.
+        if not hop.cleared_bed:
             seq.failed_launches += 1
             failed_in_a_row += 1
             if failed_in_a_row >= MAX_FAILED_LAUNCHES:
                 raise IntegrationError(f"{failed_in_a_row} launches in a row fell back into the bed "
                                        "before clearing the contact height: no saltation")
-            state = start.copy()
+            state, by_bed = start.copy(), False
             state[0] = hop.impact[0]
             continue
         failed_in_a_row = 0
         seq.hops.append(hop)
+        seq.launched_by_bed.append(by_bed)
         rebound = bed.rebound(hop.impact[2:4], rng)
         seq.resamples += rebound.resampled
         if rebound.alpha is not None:
             seq.alphas.append(rebound.alpha)
         if rebound.velocity is None:
             seq.deposits += 1
-            state = start.copy()
+            state, by_bed = start.copy(), False
             state[0] = hop.impact[0]
         else:
-            state = np.array([hop.impact[0], model.y_contact, rebound.velocity[0], rebound.velocity[1]])
+            state, by_bed = np.array([hop.impact[0], model.y_contact, *rebound.velocity]), True
         if progress is not None:
             progress(len(seq.hops) - 1)
     return seq

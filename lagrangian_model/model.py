@@ -73,23 +73,41 @@ class SaltationModel:
     # --- hops ---------------------------------------------------------------------------
     def hop(self, state=None, record: bool = False, method: str | None = None, rtol: float | None = None,
             dt: float | None = None, h_max: float = math.inf, adaptive: bool | None = None) -> Hop:
-        """One hop from ``state`` (default: the initial condition) to the bed contact."""
-        state = self.initial_state() if state is None else np.asarray(state, float)
+        """One hop from ``state`` (default: the initial condition) to the bed contact.
+
+        Each hop is integrated from x = 0 (the error control then does not depend on how far
+        downstream the grain is) and shifted back. ``record`` keeps the accepted steps, with
+        steps of at most 0.02 D/U* for a smooth plot (this changes the numbers in the last
+        digits, so statistics come from runs without ``record``). A fixed-step hop resolved by
+        fewer than 10 steps is integrated again with a step small enough to give it 10.
+        """
+        state = self.initial_state() if state is None else np.array(state, dtype=float)
+        x0 = state[0]
+        state[0] = 0.0
         method = method or self.method
         if method in SCIPY_METHODS:
             from .integrators.scipy_backend import scipy_hop
-            return scipy_hop(self, state, SCIPY_METHODS[method], rtol=rtol, record=record)
+            return scipy_hop(self, state, SCIPY_METHODS[method], rtol=rtol, record=record).shifted(x0)
         if record and h_max == math.inf:
-            # enough recorded points for a smooth plot: steps of at most 0.02 D/U*
             h_max = 0.02 * self.diameter / self.scene.flow["ustar"]
-        key = (method, rtol, dt, h_max, adaptive)
-        cfg = self._configs.get(key)
-        if cfg is None:
-            cfg = self._configs[key] = self.config(method, rtol, dt, h_max, adaptive)
+        dt = self.scene.integrator["dt"] if dt is None else dt
         rows = 20000 if record else 0
-        res, traj = INTEGRATORS[method].hop(self.split, self.params, state, cfg, rows)
+        for _ in range(8):
+            key = (method, rtol, dt, h_max, adaptive)
+            cfg = self._configs.get(key)
+            if cfg is None:
+                cfg = self._configs[key] = self.config(method, rtol, dt, h_max, adaptive)
+            res, traj = INTEGRATORS[method].hop(self.split, self.params, state, cfg, rows)
+            status = int(res[core.R_STATUS])
+            if status == core.TOO_FEW_STEPS:
+                dt *= (res[core.R_NACC] + 1) / (2 * core.MIN_FIXED_STEPS)
+                continue
+            if record and res[core.R_NTRAJ] >= rows and status == core.OK:
+                rows = int(res[core.R_NACC]) + 2  # the buffer was full: once more, large enough
+                continue
+            break
         self._raise_on_failure(res, method)
-        return hop_from_result(state, res, self.diameter, traj if record else None)
+        return hop_from_result(state, res, self.diameter, traj if record else None).shifted(x0)
 
     def ensemble(self, states, method: str | None = None, rtol: float | None = None,
                  dt: float | None = None) -> np.ndarray:

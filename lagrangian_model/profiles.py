@@ -21,7 +21,7 @@ def loglaw_kernel(y, p):
     p = [U*, kappa, y0, H].
     """
     ustar, kappa, y0, depth = p[0], p[1], p[2], p[3]
-    if y <= y0:
+    if y <= y0 or depth <= y0:
         return 0.0, 0.0
     if y >= depth:
         return ustar / kappa * math.log(depth / y0), 0.0

@@ -106,5 +106,11 @@ def build_split(effects, profile, offsets, prof_slice):
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
+    module.split.generated_source = source
     _LOADED[key] = module.split
     return module.split
+
+
+def generated_source(split) -> str:
+    """The Python source a compiled right-hand side was generated from."""
+    return split.generated_source

@@ -41,12 +41,14 @@ _RULES = {
     "fluid.gravity": (lambda v, s: v > 0, "> 0 m/s^2"),
     "flow.kind": (lambda v, s: v in ("loglaw", "table", "openfoam"), "one of loglaw, table, openfoam"),
     "flow.ustar": (lambda v, s: v > 0, "> 0 m/s"),
-    "flow.roughness": (lambda v, s: v > 0, "> 0 m"),
     "flow.kappa": (lambda v, s: 0 < v < 1, "in (0, 1)"),
     "flow.B": (lambda v, s: -5 < v < 30, "in (-5, 30)"),
     "flow.depth": (lambda v, s: v > 2 * s["grain"]["diameter"], "> 2 grain diameters"),
     "flow.slope": (lambda v, s: 0 <= v < 0.2, "in [0, 0.2) rad"),
-    "initial.height_D": (lambda v, s: v > 0, "> 0 (in D)"),
+    "flow.roughness": (lambda v, s: v > 0 and v * math.exp(-s["flow"]["kappa"] * s["flow"]["B"]) < 0.5 * s["flow"]["depth"],
+                       "> 0 m, with the log-law origin y0 = k_e exp(-kappa B) below half the depth"),
+    "initial.height_D": (lambda v, s: 0 < v * s["grain"]["diameter"] < s["flow"]["depth"],
+                         "> 0 and below the water surface (in D)"),
     "initial.u_ustar": (lambda v, s: abs(v) < 100, "|u| < 100 U*"),
     "initial.v_ustar": (lambda v, s: abs(v) < 100, "|v| < 100 U*"),
     "effects.lift.coefficient": (lambda v, s: 0 <= v <= 2, "in [0, 2]"),
@@ -169,12 +171,12 @@ def _deep_update(base: dict, over: dict) -> dict:
     return out
 
 
-# Hooks through which packages register validation of sections and of effect names.
+# Hook through which the effects registry validates effect names and options.
 _effect_names_validator = None
 
 
 def set_effect_names_validator(func) -> None:
-    """Register ``func(names, merged_dict)`` that raises InputError for unknown effects."""
+    """Register ``func(names, merged_dict)`` that raises InputError for unknown effects or options."""
     global _effect_names_validator
     _effect_names_validator = func
 
@@ -216,7 +218,7 @@ def load_case(path: str | Path) -> Scene:
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(str(path), f"not valid TOML: {exc}") from None
     return scene_from_dict(data, source=str(path))
 

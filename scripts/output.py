@@ -13,27 +13,56 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
+from lagrangian_model.errors import InputError
+
 REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+RESULT_MARKER = "provenance.json"  # every result directory holds one
+
+
+def check_output_dir(final: Path) -> Path:
+    """Refuse an output path before any work is done: a file, or a non-empty directory that is
+    not an earlier result of ours (it would be replaced). Raises InputError naming --out."""
+    final = Path(final)
+    if final.exists() and not final.is_dir():
+        raise InputError("--out", f"{final} exists and is not a directory")
+    if final.is_dir() and any(final.iterdir()) and not (final / RESULT_MARKER).is_file():
+        raise InputError("--out", f"{final} is a non-empty directory that is not an earlier result "
+                                  f"(no {RESULT_MARKER}); choose another or empty it")
+    for parent in final.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError("--out", f"{parent} is not a directory")
+            break
+    return final
 
 
 @contextlib.contextmanager
 def atomic_directory(final: Path):
     """Yield a temporary directory beside ``final``; on success it replaces ``final``.
 
-    On any exception the temporary directory is removed, so a crash never leaves a
-    half-written result that looks whole.
+    ``final`` must pass :func:`check_output_dir` (an earlier result is replaced, nothing
+    else). On any exception the temporary directory is removed, so a crash never leaves a
+    half-written result that looks whole. The directory gets the umask's permissions.
     """
-    final = Path(final)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=final.parent))
+    final = check_output_dir(final)
+    try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=final.parent))
+    except OSError as exc:
+        raise InputError("--out", f"cannot create {final}: {exc.strerror}") from None
     try:
         yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    if final.exists():
-        shutil.rmtree(final)
-    os.replace(tmp, final)
 
 
 def write_json(path: Path, data: dict) -> None:

@@ -19,12 +19,19 @@ def register(cls) -> None:
 
 
 def validate_effect_names(names, merged=None) -> None:
-    """Raise InputError unless every name is registered and none repeats."""
+    """Raise InputError unless the names are registered, none repeats and at least one is given;
+    with the merged scene dict, also every effect's options table, named or not."""
+    if not names:
+        raise InputError("effects.names", f"name at least one effect (valid: {', '.join(sorted(EFFECTS))})")
     for name in names:
         if name not in EFFECTS:
             raise InputError("effects.names", f"unknown effect {name!r} (valid: {', '.join(sorted(EFFECTS))})")
     if len(set(names)) != len(names):
         raise InputError("effects.names", f"an effect is named twice: {list(names)}")
+    if merged is not None:
+        for name, cls in EFFECTS.items():
+            if hasattr(cls, "check_options"):
+                cls.check_options(merged["effects"].get(name, {}))
 
 
 def build_effects(scene) -> list:

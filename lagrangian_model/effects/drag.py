@@ -33,10 +33,15 @@ class Drag(Effect):
 
     def __init__(self, scene):
         super().__init__(scene)
-        law = self.options["law"]
+        self.check_options(self.options)
+        self.kernel = KERNELS[self.options["law"]]
+
+    @staticmethod
+    def check_options(options: dict) -> None:
+        """Raise InputError for an unknown drag law."""
+        law = options.get("law")
         if law not in KERNELS:
             raise InputError("effects.drag.law", f"unknown drag law {law!r} (valid: {', '.join(KERNELS)})")
-        self.kernel = KERNELS[law]
 
     def variant(self) -> str:
         return self.options["law"]

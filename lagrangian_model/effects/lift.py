@@ -56,11 +56,16 @@ class Lift(Effect):
 
     def __init__(self, scene):
         super().__init__(scene)
-        direction = self.options["direction"]
+        self.check_options(self.options)
+        self.kernel = KERNELS[self.options["direction"]]
+
+    @staticmethod
+    def check_options(options: dict) -> None:
+        """Raise InputError for an unknown lift direction."""
+        direction = options.get("direction")
         if direction not in KERNELS:
             raise InputError("effects.lift.direction",
                              f"unknown direction {direction!r} (valid: {', '.join(KERNELS)})")
-        self.kernel = KERNELS[direction]
 
     def variant(self) -> str:
         return self.options["direction"]

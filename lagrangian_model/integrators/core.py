@@ -29,8 +29,9 @@ import numpy as np
 RTOL, ATOL_POS, ATOL_VEL, DT, DT_MIN, T_MAX, Y_CONTACT, H_MAX, ERR_EXPONENT, ADAPTIVE, MAX_STEPS = range(11)
 N_CFG = 11
 # result indices
-(R_STATUS, R_T, R_X, R_Y, R_U, R_V, R_YMAX, R_TYMAX, R_NFEV, R_NACC, R_NREJ, R_NTRAJ) = range(12)
-N_RESULT = 12
+(R_STATUS, R_T, R_X, R_Y, R_U, R_V, R_YMAX, R_TYMAX, R_NFEV, R_NACC, R_NREJ, R_NTRAJ,
+ R_LAUNCH_FAILED) = range(13)
+N_RESULT = 13
 # status codes
 OK, T_MAX_REACHED, STEP_TOO_SMALL, NON_FINITE, STARTS_IN_BED, UNSTABLE_STEP, TOO_FEW_STEPS, STEP_BUDGET = range(8)
 MIN_FIXED_STEPS = 10  # a fixed-step hop resolved by fewer steps is rejected as inaccurate
@@ -91,11 +92,9 @@ def hermite(s, f, s_new, f_new, h, theta, out):
 
 
 @numba.njit(error_model="numpy")
-def _locate(dense, s, f, work, h, comp, target, tmp, a, ga):
-    """theta in (a, 1] where dense(theta)[comp] = target, given ga = g(a) and a sign change
-    up to theta = 1 (Illinois variant of regula falsi)."""
-    b = 1.0
-    gb = work[0][comp] - target
+def _locate(dense, s, f, work, h, comp, target, tmp, a, ga, b, gb):
+    """theta in (a, b] where dense(theta)[comp] = target, given g(a) = ga and g(b) = gb of
+    opposite signs, g = dense[comp] - target (Illinois variant of regula falsi)."""
     # converged when |g| is 1e-12 of its bracket values (a relative 1e-12 in the located time)
     g_tol = 1e-12 * max(abs(ga), abs(gb))
     side = 0
@@ -191,7 +190,7 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
         nacc += 1
         # peak height: the bed-normal velocity changes sign from + to -
         if s[3] > 0.0 and s_new[3] <= 0.0:
-            th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3])
+            th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3], 1.0, s_new[3])
             dense(s, f, work, h, th, tmp)
             if tmp[1] > ymax:
                 ymax = tmp[1]
@@ -199,26 +198,41 @@ def drive_hop(start, step, dense, split, p, s0, cfg, traj):
         if s_new[1] > ymax:
             ymax = s_new[1]
             tymax = t + h
-        contact = armed and s_new[1] <= y_c
-        theta0, g0 = 0.0, s[1] - y_c
-        if not armed and s_new[3] <= 0.0 and s_new[1] <= y_c:
+        # bed contact: the centre comes down through y_c within [ta, tb] of this step
+        contact = False
+        ta, ga, tb, gb = 0.0, s[1] - y_c, 1.0, s_new[1] - y_c
+        if armed:
+            if s_new[1] <= y_c:
+                contact = True
+            elif s[3] < 0.0 and s_new[3] >= 0.0:
+                # a dip inside the step (lift near the bed): its lowest point may touch the bed
+                th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3], 1.0, s_new[3])
+                dense(s, f, work, h, th, tmp)
+                if tmp[1] <= y_c:
+                    contact = True
+                    tb, gb = th, tmp[1] - y_c
+        elif s_new[3] <= 0.0 and s_new[1] <= y_c:
             # launched from at or below the contact height and falling at the step's end
-            th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3]) if s[3] > 0.0 else 0.0
+            th = 0.0
+            if s[3] > 0.0:
+                th = _locate(dense, s, f, work, h, 3, 0.0, tmp, 0.0, s[3], 1.0, s_new[3])
             dense(s, f, work, h, th, tmp)
             if tmp[1] > y_c:
-                # it cleared the contact height within the step: locate the crossing after the peak
+                # it cleared the contact height within the step: the crossing after the peak
                 contact = True
-                theta0, g0 = th, tmp[1] - y_c
+                ta, ga = th, tmp[1] - y_c
             else:
                 # it never cleared it: the grain meets the bed at its peak (a failed launch)
                 t += th * h
                 s[:] = tmp
+                s[3] = 0.0
+                res[R_LAUNCH_FAILED] = 1.0
                 break
         if contact:
             if not adaptive and nacc < MIN_FIXED_STEPS:
                 status = TOO_FEW_STEPS
                 break
-            th = _locate(dense, s, f, work, h, 1, y_c, tmp, theta0, g0)
+            th = _locate(dense, s, f, work, h, 1, y_c, tmp, ta, ga, tb, gb)
             dense(s, f, work, h, th, tmp)
             t += th * h
             s[:] = tmp

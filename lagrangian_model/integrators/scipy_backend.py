@@ -26,19 +26,36 @@ def scipy_hop(model, state, method: str = "RK45", rtol: float | None = None, rec
         return model.acceleration(s)
 
     y_c = model.y_contact
-    armed_from = state[1] > y_c
 
     def contact(t, s):
         return s[1] - y_c
     contact.terminal = True
     contact.direction = -1
 
+    events = [contact]
+    starts_low = state[1] <= y_c
+    if starts_low:
+        # launched from the contact height or below: falling back before clearing it ends
+        # the hop at its peak (a failed launch), as in the compiled driver
+        def peak_below(t, s):
+            return s[3] if s[1] <= y_c else 1.0
+        peak_below.terminal = True
+        peak_below.direction = -1
+        events.append(peak_below)
+
     sol = solve_ivp(rhs, (0.0, integ["t_max"]), state, method=method, rtol=rtol, atol=atol,
-                    events=contact if armed_from else None, dense_output=True)
-    if sol.status != 1 or not sol.t_events or len(sol.t_events[0]) == 0:
+                    events=events, dense_output=True)
+    hit = [i for i, te in enumerate(sol.t_events) if len(te)]
+    if sol.status != 1 or not hit:
         raise IntegrationError(f"solve_ivp {method}: no bed contact ({sol.message})")
-    t_end = float(sol.t_events[0][0])
-    impact = np.array(sol.y_events[0][0])
+    which = min(hit, key=lambda i: sol.t_events[i][0])
+    t_end = float(sol.t_events[which][0])
+    impact = np.array(sol.y_events[which][0])
+    cleared = which == 0
+    if cleared:
+        impact[1] = y_c
+    else:
+        impact[3] = 0.0
     # peak: where v changes sign on the dense output
     ts = sol.t
     v = sol.y[3]
@@ -48,4 +65,5 @@ def scipy_hop(model, state, method: str = "RK45", rtol: float | None = None, rec
         peak = max(peak, float(sol.sol(tp)[1]))
     traj = np.column_stack([ts, sol.y.T]) if record else None
     return Hop(launch=np.array(state, float), impact=impact, duration_s=t_end, peak_y_m=peak,
-               diameter_m=d, n_rhs=counter[0], n_accepted=len(ts) - 1, n_rejected=0, trajectory=traj)
+               diameter_m=d, n_rhs=counter[0], n_accepted=len(ts) - 1, n_rejected=None, trajectory=traj,
+               cleared_bed=cleared)

@@ -11,10 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from lagrangian_model.errors import InputError
+from lagrangian_model.errors import InputError, IntegrationError
+from lagrangian_model import rhs_builder
+from lagrangian_model.effects import EFFECTS
 from lagrangian_model.integrators.timing import evaluate_split_many
 from lagrangian_model.model import SaltationModel
-from scripts.output import atomic_directory, write_json
+from scripts.output import atomic_directory, check_output_dir, write_json
 from scripts.scene_options import add_scene_arguments, scene_from_args
 from scripts.tables import format_table
 
@@ -75,7 +77,11 @@ def throughput(scene, target: float, grains: int) -> dict:
         curve = []
         chosen = None
         for value in values:
-            hop = _hop(model, method, name, value)
+            try:
+                hop = _hop(model, method, name, value)
+            except IntegrationError as exc:
+                curve.append({name: value, "error": None, "n_rhs": None, "failure": str(exc)})
+                continue
             err = abs(hop.length_m - ref) / ref
             curve.append({name: value, "error": err, "n_rhs": hop.n_rhs})
             if err <= target:
@@ -111,20 +117,22 @@ def throughput(scene, target: float, grains: int) -> dict:
         evaluate_split_many(m.split, m.params, probe, 1)
         _, seconds = _timed(lambda: evaluate_split_many(m.split, m.params, probe, 200))
         ladder.append({"effects": names, "ns_per_rhs": seconds / (200 * len(probe)) * 1e9})
-    # an unnamed effect: the default scene built twice; both generated sources are identical,
-    # so the difference is timing noise (fluid_acceleration is registered but not named)
-    base = ladder[3]["ns_per_rhs"]
-    again = SaltationModel(scene.replace({"effects": {"names": _EFFECT_LADDER[3]}}))
-    _, seconds = _timed(lambda: evaluate_split_many(again.split, again.params, probe, 200))
-    unnamed = {"ns_per_rhs_rebuilt": seconds / (200 * len(probe)) * 1e9,
-               "relative_difference": abs(seconds / (200 * len(probe)) * 1e9 - base) / base}
+    # an unnamed effect has no code in the generated right-hand side: count its kernel calls
+    default_names = list(scene.effect_names)
+    default_model = SaltationModel(scene)
+    source = rhs_builder.generated_source(default_model.split)
+    unnamed = {"effects": [n for n in EFFECTS if n not in default_names],
+               "kernel_calls_in_generated_rhs": {n: source.count(f"effects.{n} import") for n in EFFECTS},
+               "named_fluid_acceleration_ns": ladder[4]["ns_per_rhs"] - ladder[3]["ns_per_rhs"]}
     return {"reference_length_m": ref, "target_error": target, "methods": methods,
-            "ensemble": ensemble, "rhs_cost": ladder, "unnamed_effect": unnamed}
+            "ensemble": ensemble, "rhs_cost": ladder, "unnamed_effect": unnamed,
+            "default_effects": default_names}
 
 
 def run(args) -> dict:
     if args.grains < 1:
         raise InputError("--grains", "must be >= 1")
+    check_output_dir(args.out / "throughput")
     scene = scene_from_args(args)
     result = throughput(scene, args.target_error, args.grains)
     with atomic_directory(args.out / "throughput") as tmp:
@@ -142,6 +150,7 @@ def _plot(path, result) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for m in result["methods"]:
         c = m["curve"]
+        c = [p for p in c if p["error"] is not None]
         ax.loglog([p["n_rhs"] for p in c], [max(p["error"], 1e-16) for p in c], "o-", label=m["method"])
     ax.axhline(result["target_error"], color="0.5", ls="--", lw=0.8)
     ax.set_xlabel("right-hand-side evaluations per hop")
@@ -169,6 +178,9 @@ def render(r: dict) -> str:
     text.append(format_table(("effects", "ns per RHS"),
                              [(",".join(x["effects"]), f"{x['ns_per_rhs']:.1f}") for x in r["rhs_cost"]]))
     u = r["unnamed_effect"]
-    text.append(f"unnamed effect: same scene rebuilt, {u['relative_difference'] * 100:.2f} % difference (noise)")
+    calls = u["kernel_calls_in_generated_rhs"]
+    text.append("kernel imports in the generated RHS of the default scene: "
+                + ", ".join(f"{k} {v}" for k, v in calls.items())
+                + f" (unnamed effects: {', '.join(u['effects'])}: no code, no cost)")
     text.append(f"written: {r['out']}/throughput.json, accuracy_cost.png")
     return "\n".join(text)

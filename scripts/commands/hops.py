@@ -12,7 +12,7 @@ from lagrangian_model.errors import InputError
 from lagrangian_model.hops import grain_generators, pooled_statistics, run_hops
 from lagrangian_model.io import plot_trajectory, write_trajectory_vtk
 from lagrangian_model.threshold import transport_stage
-from scripts.output import atomic_directory, provenance, write_json
+from scripts.output import atomic_directory, check_output_dir, provenance, write_json
 from scripts.progress import Progress
 from scripts.scene_options import add_scene_arguments, model_from_args
 from scripts.tables import format_table
@@ -34,35 +34,36 @@ def run(args) -> dict:
     scene = model.scene
     n = scene.run["hops"] if args.hops is None else args.hops
     seed = scene.run["seed"] if args.seed is None else args.seed
-    if n < 1:
-        raise InputError("--hops", f"must be >= 1, got {n}")
+    if not 1 <= n <= 10_000_000:
+        raise InputError("--hops", f"must be in [1, 1e7], got {n}")
     if seed < 0:
         raise InputError("--seed", f"must be >= 0, got {seed}")
-    if args.grains < 1:
-        raise InputError("--grains", f"must be >= 1, got {args.grains}")
+    if not 1 <= args.grains <= 100_000:
+        raise InputError("--grains", f"must be in [1, 1e5], got {args.grains}")
+    if args.out is not None:
+        check_output_dir(args.out)
     stage = transport_stage(scene)
     base = {"effects": list(scene.effect_names), "bed_model": scene.bed["model"], "seed": seed,
             "integrator": model.method, "transport": stage}
     if stage["ustar_ratio"] <= 1.0:
-        return {**base, "hops": 0, "below_threshold": True,
+        return {**base, **pooled_statistics([], scene.flow["ustar"]), "below_threshold": True,
                 "message": (f"U* = {scene.flow['ustar']:.4g} m/s is below the threshold of motion "
                             f"U*c = {stage['ustar_critical']:.4g} m/s (Soulsby & Whitehouse 1997): no saltation")}
     bar = Progress(args.grains * (n + 1), "hops", enabled=not args.json)
-    sequences = []
-    for g, rng in enumerate(grain_generators(seed, args.grains)):
-        # the first grain's trajectory is recorded for the plot and the VTK file
-        record = args.out is not None and g == 0
-        sequences.append(run_hops(model, n, rng, record=record,
-                                  progress=lambda i, g=g: bar.update(g * (n + 1) + i)))
-    seq = sequences[0]
+    sequences = [run_hops(model, n, rng, progress=lambda i, g=g: bar.update(g * (n + 1) + i))
+                 for g, rng in enumerate(grain_generators(seed, args.grains))]
     result = {**base, **pooled_statistics(sequences, scene.flow["ustar"]), "below_threshold": False}
     if args.out is not None:
+        # the plotted trajectory: grain 0 once more with its stream, recorded (smaller steps,
+        # so it can differ from the statistics' run in the last digits)
+        recorded = run_hops(model, n, grain_generators(seed, 1)[0], record=True)
         with atomic_directory(args.out) as tmp:
             write_json(tmp / "summary.json", result)
             write_json(tmp / "provenance.json", provenance(Path(scene.source) if scene.source else None, seed))
-            write_trajectory_vtk(tmp / "trajectory.vtk", seq.hops)
-            plot_trajectory(tmp / "trajectory.png", seq.hops, model.diameter,
-                            title=f"{len(seq.hops)} hops, {', '.join(scene.effect_names)}; bed {scene.bed['model']}")
+            write_trajectory_vtk(tmp / "trajectory.vtk", recorded.hops)
+            plot_trajectory(tmp / "trajectory.png", recorded.hops, model.diameter,
+                            title=f"{len(recorded.hops)} hops, {', '.join(scene.effect_names)}; "
+                                  f"bed {scene.bed['model']}")
         result["out"] = str(args.out)
     return result
 
@@ -70,10 +71,15 @@ def run(args) -> dict:
 def render(r: dict) -> str:
     if r["below_threshold"]:
         return r["message"]
-    rows = [(k, f"{r[k]['mean']:.4g}", f"{r[k]['std']:.3g}")
+
+    def fmt(value, spec):
+        return "n/a" if value is None else format(value, spec)
+
+    rows = [(k, fmt(r[k]["mean"], ".4g"), fmt(r[k]["std"], ".3g"))
             for k in ("length_D", "height_D", "duration_s", "velocity_ustar", "impact_angle_deg")]
-    head = (f"{r['hops']} hops after the first ({r['grains']} grain(s)), bed '{r['bed_model']}', seed {r['seed']}, "
-            f"U*/U*c = {r['transport']['ustar_ratio']:.2f}, deposits {r['deposits']}")
+    head = (f"{r['hops']} rebound-launched hops of {r['hops_simulated']} ({r['grains']} grain(s)), "
+            f"bed '{r['bed_model']}', seed {r['seed']}, U*/U*c = {r['transport']['ustar_ratio']:.2f}, "
+            f"deposits {r['deposits']}, failed launches {r['failed_launches']}")
     text = head + "\n" + format_table(("quantity", "mean", "std"), rows)
     if "out" in r:
         text += f"\nwritten: {r['out']}/summary.json, trajectory.png, trajectory.vtk"

@@ -116,3 +116,61 @@ def test_hops_ensemble_of_grains_pools_independent_streams(capsys):
     # grain 0 of the ensemble is the single-grain run: same first stream from the same seed
     assert one["first_hop"] == r["first_hop"]
     assert one["length_D"] != r["length_D"]
+
+
+def test_out_never_deletes_foreign_files(capsys, tmp_path):
+    precious = tmp_path / "thesis"
+    precious.mkdir()
+    (precious / "chapter1.tex").write_text("keep me")
+    code, out, err = run_cli(capsys, "hops", "--hops", "2", "--out", str(precious))
+    assert code == 2 and "--out" in err
+    assert (precious / "chapter1.tex").read_text() == "keep me"
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    code, _, err = run_cli(capsys, "hops", "--hops", "2", "--out", str(a_file))
+    assert code == 2 and a_file.read_text() == "x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt", "thesis"]
+    # an earlier result is replaced
+    result = tmp_path / "result"
+    assert run_cli(capsys, "hops", "--hops", "2", "--out", str(result))[0] == 0
+    assert run_cli(capsys, "hops", "--hops", "3", "--out", str(result))[0] == 0
+    assert json.loads((result / "summary.json").read_text())["hops_simulated"] == 4
+
+
+def test_statistics_count_only_rebound_launched_hops(capsys):
+    code, out, _ = run_cli(capsys, "hops", "--json", "--bed", "flat", "--restitution", "0", "--hops", "5")
+    r = json.loads(out)
+    assert code == 0 and r["hops"] == 0 and r["hops_simulated"] == 6
+    assert r["deposition_rate"] == 1.0 and r["length_D"] == {"mean": None, "std": None}
+
+
+def test_scipy_integrator_runs_hops(capsys):
+    code, out, _ = run_cli(capsys, "hops", "--json", "--integrator", "scipy_rk45", "--hops", "3")
+    assert code == 0 and json.loads(out)["hops"] == 3
+
+
+def test_below_threshold_json_keeps_the_keys(capsys):
+    _, out, _ = run_cli(capsys, "hops", "--json", "--ustar", "0.01")
+    r = json.loads(out)
+    for key in ("length_D", "height_D", "duration_s", "velocity_ustar"):
+        assert r[key] == {"mean": None, "std": None}
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["hop", "--roughness", "1.0"], "flow.roughness"),
+    (["hop", "--effects", ""], "effects.names"),
+    (["hop", "--effects", "gravity,lift", "--drag-law", "foo"], "effects.drag.law"),
+    (["hops", "--hops", "100000000"], "--hops"),
+])
+def test_more_bad_input(capsys, argv, field):
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2 and out == "" and field in err
+
+
+def test_initial_height_above_the_surface_and_binary_case(capsys, tmp_path):
+    (tmp_path / "case.toml").write_text("[initial]\nheight_D = 40.0\n")
+    code, _, err = run_cli(capsys, "hop", "--case", str(tmp_path))
+    assert code == 2 and "initial.height_D" in err
+    (tmp_path / "case.toml").write_bytes(b"\xff\xfe\x00garbage")
+    code, _, err = run_cli(capsys, "hop", "--case", str(tmp_path))
+    assert code == 2 and "not valid TOML" in err and "Traceback" not in err
