@@ -126,7 +126,9 @@ def binary_table(cfg, plan: StudyPlan, workdir: Path) -> list[dict]:
 
 def saltation_table(plan: StudyPlan, workdir: Path, case_dir: Path | None = None) -> dict:
     """Fluid-forced DEM saltation (cases/dem_saltation) hop statistics and published fits."""
-    from . import literature, saltation
+    from lagrangian_model import published_fits as literature
+
+    from . import saltation
     from .config import REPO_ROOT, load_saltation_case
     cfg, flow = load_saltation_case(case_dir or REPO_ROOT / "cases" / "dem_saltation")
     result = saltation.run(cfg, flow, plan.seed, workdir / "saltation")

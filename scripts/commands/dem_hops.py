@@ -20,7 +20,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> dict:
-    from dem_validation import literature, saltation
+    from dem_validation import saltation
+    from lagrangian_model import published_fits as literature
     from dem_validation.config import REPO_ROOT, load_saltation_case
     from dem_validation.paths import runs_root
 

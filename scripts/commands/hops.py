@@ -10,6 +10,7 @@ from pathlib import Path
 
 from lagrangian_model.errors import InputError
 from lagrangian_model.hops import grain_generators, pooled_statistics, run_hops
+from lagrangian_model.published_fits import hop_fits
 from lagrangian_model.io import plot_trajectory, write_trajectory_vtk
 from lagrangian_model.threshold import transport_stage
 from scripts.output import atomic_directory, check_output_dir, provenance, write_json
@@ -52,7 +53,9 @@ def run(args) -> dict:
     bar = Progress(args.grains * (n + 1), "hops", enabled=not args.json)
     sequences = [run_hops(model, n, rng, progress=lambda i, g=g: bar.update(g * (n + 1) + i))
                  for g, rng in enumerate(grain_generators(seed, args.grains))]
-    result = {**base, **pooled_statistics(sequences, scene.flow["ustar"]), "below_threshold": False}
+    result = {**base, **pooled_statistics(sequences, scene.flow["ustar"]), "below_threshold": False,
+              "published_fits": hop_fits(scene.grain["diameter"], scene.grain["density"] / scene.fluid["density"],
+                                         scene.fluid["viscosity"], scene.flow["ustar"], scene.fluid["gravity"])}
     if args.out is not None:
         # the plotted trajectory: grain 0 once more with its stream, recorded (smaller steps,
         # so it can differ from the statistics' run in the last digits)
@@ -81,6 +84,11 @@ def render(r: dict) -> str:
             f"bed '{r['bed_model']}', seed {r['seed']}, U*/U*c = {r['transport']['ustar_ratio']:.2f}, "
             f"deposits {r['deposits']}, failed launches {r['failed_launches']}")
     text = head + "\n" + format_table(("quantity", "mean", "std"), rows)
+    fits = r["published_fits"]
+    text += (f"\npublished fits: van Rijn (1984) length {fits['van_rijn']['length_D']:.3g} D, height "
+             f"{fits['van_rijn']['height_D']:.3g} D, velocity {fits['van_rijn']['velocity_ustar']:.3g} U*; "
+             f"Sklar & Dietrich (2004) height {fits['sklar_dietrich']['height_D']:.3g} D, velocity "
+             f"{fits['sklar_dietrich']['velocity_ustar']:.3g} U*")
     if "out" in r:
         text += f"\nwritten: {r['out']}/summary.json, trajectory.png, trajectory.vtk"
     return text

@@ -1,5 +1,6 @@
-"""Published saltation fits to set DEM hops against (formulas and sources from
-/work/shared/reference/VALIDATION.md; each has a factor 1.5-2 scatter)."""
+"""Published saltation fits to set model and DEM hops against (van Rijn 1984; Sklar &
+Dietrich 2004, a compilation; formulas as collected in the project's VALIDATION.md). Each is a
+fit to experiments with a factor 1.5-2 scatter: an envelope, not a target."""
 from __future__ import annotations
 
 import math
