@@ -16,7 +16,7 @@ from lagrangian_model import rhs_builder
 from lagrangian_model.effects import EFFECTS
 from lagrangian_model.integrators.timing import evaluate_split_many
 from lagrangian_model.model import SaltationModel
-from scripts.output import atomic_directory, check_output_dir, write_json
+from scripts.output import atomic_directory, check_output_dir, provenance, write_json
 from scripts.scene_options import add_scene_arguments, scene_from_args
 from scripts.tables import format_table
 
@@ -137,6 +137,7 @@ def run(args) -> dict:
     result = throughput(scene, args.target_error, args.grains)
     with atomic_directory(args.out / "throughput") as tmp:
         write_json(tmp / "throughput.json", result)
+        write_json(tmp / "provenance.json", provenance(Path(scene.source) if scene.source else None, None))
         _plot(tmp / "accuracy_cost.png", result)
     result["out"] = str(args.out / "throughput")
     return result
