@@ -85,7 +85,7 @@ def build_split(effects, profile, offsets, prof_slice):
     forcing = [(i, e) for i, e in enumerate(effects) if e.kernel is not None]
     imports = "\n".join(
         f"from {type(e).__module__} import {type(e).__name__} as _E{i}\nk{i} = _E{i}.kernel_for({e.variant()!r})"
-        if hasattr(type(e), "kernel_for") else f"from {type(e).kernel.__module__} import {e.kernel.__name__} as k{i}"
+        if type(e).variant_option else f"from {type(e).kernel.__module__} import {e.kernel.__name__} as k{i}"
         for i, e in forcing)
     calls = "".join(_CALL.format(i=i, offset=offsets[i]) for i, _ in forcing)
     kernel = type(profile).kernel

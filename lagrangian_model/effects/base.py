@@ -23,17 +23,43 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
+
 
 class Effect:
-    """Base class. Subclasses set ``name``, ``kernel`` and override the methods they need."""
+    """Base class. Subclasses set ``name`` and ``kernel`` (or ``kernels`` with the option that
+    selects among them, ``variant_option``) and override the methods they need."""
 
     name = "effect"
     kernel = None          # compiled kernel (staticmethod), None = contributes no force
+    kernels = None         # variant name -> compiled kernel, for effects with variants
+    variant_option = None  # the option that picks the variant (e.g. the drag law)
     n_states = 0           # extra state components owned by this effect
 
     def __init__(self, scene):
         self.scene = scene
         self.options = scene.effect_options(self.name)
+        if self.variant_option:
+            self.check_options(self.options)
+            self.kernel = self.kernels[self.options[self.variant_option]]
+
+    @classmethod
+    def check_options(cls, options: dict) -> None:
+        """Raise InputError for an unknown variant (checked whether or not the effect is named)."""
+        if cls.variant_option:
+            value = options.get(cls.variant_option)
+            if value not in cls.kernels:
+                raise InputError(f"effects.{cls.name}.{cls.variant_option}",
+                                 f"unknown {cls.variant_option} {value!r} (valid: {', '.join(cls.kernels)})")
+
+    @classmethod
+    def kernel_for(cls, variant: str):
+        """The compiled kernel of one variant (used by the generated right-hand side)."""
+        return cls.kernels[variant]
+
+    def variant(self) -> str:
+        """Which compiled kernel variant this effect uses ("" if it has none)."""
+        return self.options[self.variant_option] if self.variant_option else ""
 
     def parameters(self) -> np.ndarray:
         """This effect's block of the parameter array (SI units)."""
@@ -42,7 +68,3 @@ class Effect:
     def added_mass_per_volume(self) -> float:
         """Contribution to the effective mass per unit grain volume, kg/m^3."""
         return 0.0
-
-    def variant(self) -> str:
-        """Which compiled kernel variant this effect uses (e.g. the drag law)."""
-        return ""

@@ -7,7 +7,6 @@ import numba
 import numpy as np
 
 from ..drag_laws import DRAG_LAWS
-from ..errors import InputError
 from .base import Effect
 
 
@@ -30,26 +29,8 @@ class Drag(Effect):
     """Drag from a named C_D(Re_p) correlation (``effects.drag.law``)."""
 
     name = "drag"
-
-    def __init__(self, scene):
-        super().__init__(scene)
-        self.check_options(self.options)
-        self.kernel = KERNELS[self.options["law"]]
-
-    @staticmethod
-    def check_options(options: dict) -> None:
-        """Raise InputError for an unknown drag law."""
-        law = options.get("law")
-        if law not in KERNELS:
-            raise InputError("effects.drag.law", f"unknown drag law {law!r} (valid: {', '.join(KERNELS)})")
-
-    def variant(self) -> str:
-        return self.options["law"]
-
-    @staticmethod
-    def kernel_for(law: str):
-        """The compiled kernel of one drag law (used by the generated right-hand side)."""
-        return KERNELS[law]
+    kernels = KERNELS
+    variant_option = "law"
 
     def parameters(self) -> np.ndarray:
         return np.array([self.scene.fluid["density"], self.scene.grain["diameter"], self.scene.fluid["viscosity"]])

@@ -17,7 +17,6 @@ import math
 import numba
 import numpy as np
 
-from ..errors import InputError
 from .base import Effect
 
 _UR_FLOOR = 1e-9  # m/s
@@ -53,27 +52,8 @@ class Lift(Effect):
     """Shear lift with coefficient ``effects.lift.coefficient`` and direction ``effects.lift.direction``."""
 
     name = "lift"
-
-    def __init__(self, scene):
-        super().__init__(scene)
-        self.check_options(self.options)
-        self.kernel = KERNELS[self.options["direction"]]
-
-    @staticmethod
-    def check_options(options: dict) -> None:
-        """Raise InputError for an unknown lift direction."""
-        direction = options.get("direction")
-        if direction not in KERNELS:
-            raise InputError("effects.lift.direction",
-                             f"unknown direction {direction!r} (valid: {', '.join(KERNELS)})")
-
-    def variant(self) -> str:
-        return self.options["direction"]
-
-    @staticmethod
-    def kernel_for(direction: str):
-        """The compiled kernel for one lift direction (used by the generated right-hand side)."""
-        return KERNELS[direction]
+    kernels = KERNELS
+    variant_option = "direction"
 
     def parameters(self) -> np.ndarray:
         return np.array([self.scene.fluid["density"], self.scene.grain["diameter"], self.options["coefficient"]])

@@ -6,7 +6,6 @@ drag relaxation rate) is refused instead of producing silent garbage.
 from __future__ import annotations
 
 import numba
-import numpy as np
 
 from .core import N_STATE, derivative, hermite
 
