@@ -22,6 +22,11 @@ Friction models for the tangential impulse ``J_t t``:
   grain moving downstream onto the bed, the slip is along ``-t`` and "paper" equals
   uncapped Coulomb; where the slip is along ``+t`` the paper's friction speeds the slip
   up and can add energy.
+* ``"coulomb_spin"``: Coulomb friction whose sticking limit allows for the spheres' spin:
+  solid spheres free to rotate stop slipping after ``(2/7) mu |t . V0|`` (the contact point
+  moves by ``J_t (1/mu + R^2/I_1 + R^2/I_2)`` with ``I = 2/5 m R^2``). LIGGGHTS impacts on a
+  packed bed follow this variant, not ``coulomb`` or ``paper`` (docs/splash-vs-dem.md). The
+  grains' spin after the collision is not tracked by the model.
 
 Separating particles (``n . V0 <= 0``) do not collide: the impulse is zero and the
 velocities are returned unchanged. ``m2 = math.inf`` (a fixed bed grain) is allowed.
@@ -32,7 +37,8 @@ import math
 
 import numpy as np
 
-FRICTION_MODELS = ("coulomb", "paper")
+FRICTION_MODELS = ("coulomb", "paper", "coulomb_spin")
+SPIN_STICK_FACTOR = 2.0 / 7.0   # stick impulse / (mu |v_t|) for solid spheres free to spin
 
 
 def reduced_mass(m1: float, m2: float) -> float:
@@ -68,10 +74,11 @@ def impulse(mu: float, V0, alpha, e: float, f: float, friction: str = "coulomb")
     vt = t @ V0
     approaching = vn > 0.0
     jn = np.where(approaching, -mu * (1.0 + e) * vn, 0.0)
-    if friction == "coulomb":
-        jt = -np.sign(vt) * np.minimum(f * np.abs(jn), mu * np.abs(vt))
-    else:
+    if friction == "paper":
         jt = f * np.abs(jn)
+    else:
+        stick = SPIN_STICK_FACTOR if friction == "coulomb_spin" else 1.0
+        jt = -np.sign(vt) * np.minimum(f * np.abs(jn), stick * mu * np.abs(vt))
     return jn[..., None] * n + jt[..., None] * t
 
 
@@ -80,7 +87,7 @@ def binary_collision(m1: float, m2: float, v1, v2, alpha: float, e: float, f: fl
     """Collide particle 1 (mass m1 kg, velocity v1 m/s) with particle 2 at angle ``alpha`` rad.
 
     ``e`` restitution (0..1), ``f`` friction coefficient (>= 0), ``friction`` one of
-    ``"coulomb"``, ``"paper"``. Returns ``(J, v1_after, v2_after)``: the impulse on
+    ``FRICTION_MODELS``. Returns ``(J, v1_after, v2_after)``: the impulse on
     particle 1 (N s, shape (2,)) and both post-collision velocities (m/s). Particle 2 gets
     ``-J``; with ``m2 = math.inf`` its velocity is unchanged.
     """

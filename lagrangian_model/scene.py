@@ -57,7 +57,7 @@ _RULES = {
     "bed.friction": (lambda v, s: v >= 0, ">= 0"),
     "bed.contact_height_D": (lambda v, s: 0 < v <= 1, "in (0, 1]"),
     "bed.model": (lambda v, s: v in ("flat", "splash"), "one of flat, splash"),
-    "bed.friction_model": (lambda v, s: v in ("coulomb", "paper"), "one of coulomb, paper"),
+    "bed.friction_model": (lambda v, s: v in ("coulomb", "paper", "coulomb_spin"), "one of coulomb, paper, coulomb_spin"),
     "bed.mass_ratio": (lambda v, s: v > 0, "> 0 (inf allowed)"),
     "bed.alpha_sampling": (lambda v, s: v in ("uniform", "geometric"), "one of uniform, geometric"),
     "bed.on_failure": (lambda v, s: v in ("resample", "deposit"), "one of resample, deposit"),

@@ -18,7 +18,7 @@ import numpy as np
 
 from lagrangian_model import bed_geometry
 from lagrangian_model.bed_response import Rebound
-from lagrangian_model.collision import impulse, reduced_mass
+from lagrangian_model.collision import FRICTION_MODELS, impulse, reduced_mass
 
 SAMPLINGS = ("uniform", "geometric")
 ON_FAILURE = ("resample", "deposit")
@@ -149,7 +149,7 @@ def rebound_statistics(theta_in: float, e: float, f: float, friction: str = "cou
 class SplashBed:
     """Packed-bed model: draw alpha, rebound by eq. 31 (generalised), deposit or redraw on failure.
 
-    restitution e (0..1), friction f (>= 0), ``friction_model`` "coulomb" | "paper",
+    restitution e (0..1), friction f (>= 0), ``friction_model`` one of ``collision.FRICTION_MODELS``,
     ``mass_ratio`` m_bed / m_grain, ``alpha_sampling`` "uniform" (uniform on the reachable
     range, the seed after Nino & Garcia 1994) | "geometric" (exact p(alpha | theta_in)),
     ``on_failure`` "resample" (redraw from the same distribution truncated to the
@@ -173,8 +173,8 @@ class SplashBed:
             raise ValueError(f"on_failure must be one of {ON_FAILURE}, got {on_failure!r}")
         if geometry not in bed_geometry.BEDS:
             raise ValueError(f"geometry must be one of {bed_geometry.BEDS}, got {geometry!r}")
-        if friction_model not in ("coulomb", "paper"):
-            raise ValueError(f"friction_model must be 'coulomb' or 'paper', got {friction_model!r}")
+        if friction_model not in FRICTION_MODELS:
+            raise ValueError(f"friction_model must be one of {FRICTION_MODELS}, got {friction_model!r}")
         self.restitution = float(restitution)
         self.friction = float(friction)
         self.friction_model = friction_model

@@ -30,6 +30,7 @@ import math
 import numba
 import numpy as np
 
+from ..collision import FRICTION_MODELS
 from ..errors import InputError
 from ..mean_impulse import mean_impulse, sphere_mass
 from .base import Effect
@@ -54,7 +55,7 @@ class ParticleCollisions(Effect):
                   ("mean_free_time", o["mean_free_time"] > 0, "> 0 s"),
                   ("restitution", 0 <= o["restitution"] <= 1, "in [0, 1]"),
                   ("friction", o["friction"] >= 0, ">= 0"),
-                  ("friction_model", o["friction_model"] in ("coulomb", "paper"), "one of coulomb, paper"))
+                  ("friction_model", o["friction_model"] in FRICTION_MODELS, f"one of {', '.join(FRICTION_MODELS)}"))
         for key, ok, allowed in checks:
             if not ok:
                 raise InputError(f"effects.{self.name}.{key}", f"must be {allowed}, got {o[key]!r}")

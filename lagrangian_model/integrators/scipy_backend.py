@@ -26,44 +26,54 @@ def scipy_hop(model, state, method: str = "RK45", rtol: float | None = None, rec
         return model.acceleration(s)
 
     y_c = model.y_contact
+    t_max = integ["t_max"]
 
     def contact(t, s):
         return s[1] - y_c
     contact.terminal = True
     contact.direction = -1
 
-    events = [contact]
-    starts_low = state[1] <= y_c
-    if starts_low:
-        # launched from the contact height or below: falling back before clearing it ends
-        # the hop at its peak (a failed launch), as in the compiled driver
-        def peak_below(t, s):
-            return s[3] if s[1] <= y_c else 1.0
-        peak_below.terminal = True
-        peak_below.direction = -1
-        events.append(peak_below)
+    def apex(t, s):
+        return s[3]
+    apex.terminal = True
+    apex.direction = -1
 
-    sol = solve_ivp(rhs, (0.0, integ["t_max"]), state, method=method, rtol=rtol, atol=atol,
-                    events=events, dense_output=True)
-    hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-    if sol.status != 1 or not hit:
-        raise IntegrationError(f"solve_ivp {method}: no bed contact ({sol.message})")
-    which = min(hit, key=lambda i: sol.t_events[i][0])
-    t_end = float(sol.t_events[which][0])
-    impact = np.array(sol.y_events[which][0])
-    cleared = which == 0
+    def solve(t0, s0, event):
+        sol = solve_ivp(rhs, (t0, t_max), s0, method=method, rtol=rtol, atol=atol, events=event, dense_output=True)
+        if sol.status != 1 or len(sol.t_events[0]) == 0:
+            raise IntegrationError(f"solve_ivp {method}: no bed contact ({sol.message})")
+        return sol
+
+    pieces = []
+    cleared = True
+    if state[1] <= y_c:
+        # launched from the contact height or below: up to the apex first; an apex at or
+        # below the contact height is a failed launch, as in the compiled driver
+        pieces.append(solve(0.0, state, apex))
+        t_apex, s_apex = float(pieces[0].t_events[0][0]), np.array(pieces[0].y_events[0][0])
+        cleared = s_apex[1] > y_c
+    if cleared:
+        t0, s0 = (t_apex, s_apex) if pieces else (0.0, state)
+        pieces.append(solve(t0, s0, contact))
+    last = pieces[-1]
+    t_end = float(last.t_events[0][0])
+    impact = np.array(last.y_events[0][0])
     if cleared:
         impact[1] = y_c
     else:
         impact[3] = 0.0
-    # peak: where v changes sign on the dense output
-    ts = sol.t
-    v = sol.y[3]
-    peak = float(np.max(sol.y[1]))
-    for i in np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]:
-        tp = brentq(lambda t: sol.sol(t)[3], ts[i], min(ts[i + 1], t_end), xtol=1e-15)
-        peak = max(peak, float(sol.sol(tp)[1]))
-    traj = np.column_stack([ts, sol.y.T]) if record else None
+    # peak: the highest point on the dense output (apexes located by root finding)
+    ts = np.concatenate([p.t for p in pieces])
+    ys = np.concatenate([p.y for p in pieces], axis=1)
+    peak = float(np.max(ys[1]))
+    for p in pieces:
+        v = p.y[3]
+        for i in np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]:
+            if p.sol(p.t[i])[3] * p.sol(p.t[i + 1])[3] >= 0:   # the apex is the end point itself
+                continue
+            tp = brentq(lambda t: p.sol(t)[3], p.t[i], p.t[i + 1], xtol=1e-15)
+            peak = max(peak, float(p.sol(tp)[1]))
+    traj = np.column_stack([ts, ys.T]) if record else None
     return Hop(launch=np.array(state, float), impact=impact, duration_s=t_end, peak_y_m=peak,
-               diameter_m=d, n_rhs=counter[0], n_accepted=len(ts) - 1, n_rejected=None, trajectory=traj,
-               cleared_bed=cleared)
+               diameter_m=d, n_rhs=counter[0], n_accepted=len(ts) - len(pieces), n_rejected=None,
+               trajectory=traj, cleared_bed=cleared)

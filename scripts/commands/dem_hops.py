@@ -43,13 +43,19 @@ def run(args) -> dict:
                 "run_dir": str(workdir),
                 "literature": literature.hop_fits(cfg.diameter, cfg.density / flow.fluid_density, flow.viscosity,
                                                   flow.ustar),
-                "model": model_statistics(cfg, flow, args.seed, max(out["hops"], 200))})
+                "model": model_statistics(cfg, flow, args.seed, max(out["hops"], 200)),
+                "model_dem_supported": model_statistics(cfg, flow, args.seed, max(out["hops"], 200),
+                                                        alpha_sampling="geometric", friction_model="coulomb_spin")})
     return out
 
 
-def model_statistics(cfg, flow, seed: int, n_hops: int) -> dict:
+def model_statistics(cfg, flow, seed: int, n_hops: int, alpha_sampling: str = "uniform",
+                     friction_model: str = "coulomb") -> dict:
     """``saltation hops`` for the DEM scene: same grain, log law, drag, bed-normal lift and
-    submerged weight, no added mass (as in the DEM forcing), splash bed with the DEM's e and f."""
+    submerged weight, no added mass (as in the DEM forcing), splash bed with the DEM's e and f.
+
+    The defaults are the seed's splash (uniform alpha, sliding); ``geometric`` and
+    ``coulomb_spin`` are the variants the DEM impact study supports (docs/splash-vs-dem.md)."""
     import numpy as np
 
     from lagrangian_model.hops import run_hops
@@ -64,9 +70,11 @@ def model_statistics(cfg, flow, seed: int, n_hops: int) -> dict:
                     "v_ustar": flow.initial_velocity},
         "effects": {"names": ["drag", "lift", "gravity"],
                     "lift": {"coefficient": flow.lift_coefficient, "direction": "bed_normal"}},
-        "bed": {"model": "splash", "restitution": flow.restitution, "friction": flow.friction},
+        "bed": {"model": "splash", "restitution": flow.restitution, "friction": flow.friction,
+                "alpha_sampling": alpha_sampling, "friction_model": friction_model},
     })
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
     stats = run_hops(SaltationModel(scene), n_hops, rng).statistics(flow.ustar)
     keys = ("hops", "length_D", "height_D", "duration_s", "velocity_ustar", "deposition_rate")
-    return {k: stats[k] for k in keys} | {"effects": ["drag", "lift", "gravity"], "bed": "splash"}
+    return {k: stats[k] for k in keys} | {"effects": ["drag", "lift", "gravity"], "bed": "splash",
+                                          "alpha_sampling": alpha_sampling, "friction_model": friction_model}

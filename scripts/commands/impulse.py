@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lagrangian_model.collision import FRICTION_MODELS
 from lagrangian_model.mean_impulse import impulse_curve, integration_range, mean_impulse, sphere_mass
 from scripts.commands import _collision_args as check
 from scripts.tables import format_table
@@ -20,7 +21,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--v2", required=True, metavar="UX,UY", help="velocity of grain 2, m/s")
     parser.add_argument("--diameter", type=float, required=True, help="grain diameter, m")
     parser.add_argument("--density", type=float, default=2650.0, help="grain density, kg/m^3 (default 2650)")
-    parser.add_argument("--friction", choices=("coulomb", "paper"), default="coulomb",
+    parser.add_argument("--friction", choices=FRICTION_MODELS, default="coulomb",
                         help="friction model: coulomb (opposes slip, never reverses it) or paper (seed eq. 31)")
     parser.add_argument("--range", choices=("seed", "approach"), default="seed", dest="alpha_range",
                         help="contact angles averaged over: seed (grain 2 above grain 1, the seed's 0..pi) or "

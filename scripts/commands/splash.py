@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lagrangian_model.collision import FRICTION_MODELS
 from lagrangian_model import bed_geometry
 from lagrangian_model.errors import InputError
 from lagrangian_model.splash import continuous_range, rebound_statistics, rebound_velocity
@@ -21,7 +22,7 @@ def add_arguments(parser) -> None:
                         help="impact angle below the horizontal, degrees, in (0, 90]")
     parser.add_argument("--e", type=float, required=True, help="restitution coefficient, [0, 1]")
     parser.add_argument("--f", type=float, required=True, help="friction coefficient, >= 0")
-    parser.add_argument("--friction", choices=("coulomb", "paper"), default="coulomb",
+    parser.add_argument("--friction", choices=FRICTION_MODELS, default="coulomb",
                         help="friction model: coulomb (opposes slip, never reverses it) or paper (seed eq. 31)")
     parser.add_argument("--mass-ratio", type=float, default=500.0,
                         help="bed-grain mass / moving-grain mass (default 500, 'inf' = immobile bed)")

@@ -116,3 +116,15 @@ def test_head_on_elastic_equal_masses_exchange_velocities():
 def test_unknown_friction_model_is_an_error():
     with pytest.raises(ValueError, match="coulomb"):
         binary_collision(1.0, 1.0, [1.0, 0.0], [0.0, 0.0], math.pi, 1.0, 0.1, friction="sticky")
+
+
+@pytest.mark.parametrize("alpha_deg", [70.0, 95.0, 110.0])
+def test_coulomb_spin_sticks_at_two_sevenths_of_the_slip(alpha_deg):
+    from lagrangian_model.collision import SPIN_STICK_FACTOR, contact_frame, impulse
+    alpha = math.radians(alpha_deg)
+    V0 = np.array([1.0, -0.6])
+    n, t = contact_frame(alpha)
+    big_f = impulse(1.0, V0, alpha, 0.6, 10.0, "coulomb_spin")      # friction large enough to stick
+    assert big_f @ t == pytest.approx(-SPIN_STICK_FACTOR * (t @ V0))
+    small_f = impulse(1.0, V0, alpha, 0.6, 0.01, "coulomb_spin")    # slides throughout: plain Coulomb
+    np.testing.assert_allclose(small_f, impulse(1.0, V0, alpha, 0.6, 0.01, "coulomb"))
