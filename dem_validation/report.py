@@ -342,6 +342,11 @@ def write(study: dict, out: Path) -> Path:
            "lagrangian_model's `coulomb`; for spinning grains the limit (2/7) μ|v_t| (`coulomb-spin`). What is left "
            "between DEM and the best variant is the tangential elasticity of the DEM contact (the *reversed* share).",
            "",
+           "Consequence for the model: both variants DEM supports are in `lagrangian_model` and are the defaults of "
+           "the splash bed (`bed.alpha_sampling = \"geometric\"`, `bed.friction_model = \"coulomb_spin\"`); the "
+           "seed's `uniform` / `paper` stay as options. `saltation dem-hops` sets fluid-forced DEM saltation beside "
+           "the model with the seed's splash and with these variants.",
+           "",
            f"![sliding](figures/{figs['sliding']})", ""]
 
     md += ["## Binary collisions (seed Table 1 velocities)", "",
