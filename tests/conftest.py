@@ -14,7 +14,7 @@ def require_program(name: str, debian_package: str) -> str:
         message = f"{name} not found (Debian package {debian_package})"
         if os.environ.get("CI") == "true":
             pytest.fail(message + ": in CI OpenFOAM/LIGGGHTS tests never skip")
-        pytest.skip(message)
+        pytest.skip(message)  # a developer machine without the program; in CI the line above fails
     return path
 
 
