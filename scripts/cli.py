@@ -11,7 +11,9 @@ import importlib
 import json
 import sys
 
-from lagrangian_model.errors import SaltationError
+from pathlib import Path
+
+from lagrangian_model.errors import InputError, SaltationError
 
 # command name -> module in scripts.commands (imported only when that command runs)
 COMMANDS = {
@@ -54,6 +56,16 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def check_common_options(args) -> None:
+    """Options several commands share: a seed is >= 0; an output path is not an existing file."""
+    seed = getattr(args, "seed", None)
+    if seed is not None and seed < 0:
+        raise InputError("--seed", f"must be >= 0, got {seed}")
+    out = getattr(args, "out", None)
+    if out is not None and Path(out).exists() and not Path(out).is_dir():
+        raise InputError("--out", f"{out} exists and is not a directory")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     argv = sys.argv[1:] if argv is None else argv
@@ -62,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     module = _command_module(args.command)
     try:
+        check_common_options(args)
         result = module.run(args)
     except SaltationError as exc:
         sys.stderr.write(f"saltation {args.command}: error: {exc}\n")

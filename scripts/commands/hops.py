@@ -37,8 +37,6 @@ def run(args) -> dict:
     seed = scene.run["seed"] if args.seed is None else args.seed
     if not 1 <= n <= 10_000_000:
         raise InputError("--hops", f"must be in [1, 1e7], got {n}")
-    if seed < 0:
-        raise InputError("--seed", f"must be >= 0, got {seed}")
     if not 1 <= args.grains <= 100_000:
         raise InputError("--grains", f"must be in [1, 1e5], got {args.grains}")
     if args.out is not None:

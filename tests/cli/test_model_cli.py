@@ -174,3 +174,16 @@ def test_initial_height_above_the_surface_and_binary_case(capsys, tmp_path):
     (tmp_path / "case.toml").write_bytes(b"\xff\xfe\x00garbage")
     code, _, err = run_cli(capsys, "hop", "--case", str(tmp_path))
     assert code == 2 and "not valid TOML" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["dem-impact", "--theta-in", "45", "--speed", "1", "--e", "0.6", "--f", "0.4", "--impacts", "10",
+      "--seed", "-1"], "--seed"),
+    (["hops", "--seed", "-2"], "--seed"),
+    (["profile", "cases/channel_boundaryfoam", "--out", "README.md"], "--out"),
+    (["hops", "--hops", "2", "--out", "README.md"], "--out"),
+])
+def test_shared_options_are_checked_for_every_command(capsys, monkeypatch, argv, field):
+    monkeypatch.chdir(REPO)
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2 and out == "" and field in err and "Traceback" not in err
