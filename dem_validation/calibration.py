@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lagrangian_model.errors import InputError
+
 from .beds import Bed
 from .impacts import ImpactSpec, run_ensemble
 from .paths import runs_root
@@ -45,17 +47,24 @@ def head_on(cfg, e: float, f: float, speed: float, workdir: Path) -> HeadOn:
     cfg = cfg.replace(bed_motion="frozen", impactors_per_run=1, calibrate_restitution=False)
     spec = ImpactSpec(math.pi / 2, speed, e, f)
     ens = run_ensemble(cfg, single_grain(cfg), spec, 1, 0, workdir)
+    if not ens.escaped[0] or ens.v_final[0, 2] <= 0.0:
+        # a contact still open at the end of the run (run_length too short, start_gap too
+        # large) would give a meaningless "restitution": refuse it rather than cache it
+        raise InputError("dem.run_length", "the head-on calibration impact had not left the bed grain at the "
+                                           "end of the run: raise dem.run_length or lower dem.start_gap")
     realised = float(ens.v_final[0, 2] / speed)
     return HeadOn(ens.restitution_input, realised, ens.dt, cfg.dt_fraction, ens.dt_fraction_hertz, ens.steps, ens.wall_time)
 
 
 CALIBRATION_TOLERANCE = 1e-3   # relative, on the realised head-on restitution
+CALIBRATION_VERSION = 2        # bump when the calibration procedure changes (invalidates the cache)
 _MAX_ITERATIONS = 8
 
 
 def _cache_path(cfg, e: float, speed: float) -> Path:
     numbers = [e, speed, cfg.diameter, cfg.density, cfg.youngs_modulus, cfg.poisson_ratio, cfg.dt_fraction,
-               cfg.limit_force, cfg.tangential_damping, cfg.template("impact.in.template").read_text()]
+               cfg.limit_force, cfg.tangential_damping, cfg.start_gap, cfg.run_length,
+               cfg.template("impact.in.template").read_text(), CALIBRATION_VERSION]
     key = hashlib.sha256(json.dumps(numbers).encode()).hexdigest()[:16]
     return runs_root() / "calibration" / f"restitution-{key}.json"
 

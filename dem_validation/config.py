@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from pathlib import Path
 
@@ -67,8 +68,8 @@ def _positive(field: str, value, integer: bool = False):
     kind = int if integer else (int, float)
     if isinstance(value, bool) or not isinstance(value, kind):
         raise InputError(field, f"must be a {'whole ' if integer else ''}number, got {value!r}")
-    if not value > 0:
-        raise InputError(field, f"must be > 0, got {value!r}")
+    if not (value > 0 and math.isfinite(value)):
+        raise InputError(field, f"must be a finite number > 0, got {value!r}")
     return value if integer else float(value)
 
 
@@ -168,7 +169,11 @@ def load_saltation_case(case_dir: Path) -> tuple[DemConfig, SaltationConfig]:
     unknown = set(data) - {"dem", "saltation"}
     if unknown:
         raise InputError(sorted(unknown)[0], "unknown table; valid tables: dem, saltation")
-    return validate(data.get("dem", {}), case_dir), validate_saltation(data.get("saltation", {}))
+    dem, flow = validate(data.get("dem", {}), case_dir), validate_saltation(data.get("saltation", {}))
+    if flow.fluid_density >= dem.density:
+        raise InputError("saltation.fluid_density", f"must be below the grain density {dem.density} kg/m^3, "
+                                                    f"got {flow.fluid_density}")
+    return dem, flow
 
 
 def validate(table: dict, case_dir: Path = DEFAULT_CASE) -> DemConfig:
@@ -180,9 +185,16 @@ def validate(table: dict, case_dir: Path = DEFAULT_CASE) -> DemConfig:
 
 
 def load_case(case_dir: Path = DEFAULT_CASE) -> DemConfig:
-    """Read ``case.toml`` of a DEM case directory and validate its ``[dem]`` table."""
+    """Read ``case.toml`` of a DEM case directory and validate its ``[dem]`` table (required;
+    no other table is allowed)."""
     case_dir = Path(case_dir)
-    return validate(_read_case_file(case_dir).get("dem", {}), case_dir)
+    data = _read_case_file(case_dir)
+    unknown = set(data) - {"dem"}
+    if unknown:
+        raise InputError(sorted(unknown)[0], "unknown table; a DEM impact case holds only [dem]")
+    if "dem" not in data:
+        raise InputError("dem", f"{case_dir / 'case.toml'} has no [dem] table")
+    return validate(data["dem"], case_dir)
 
 
 def _read_case_file(case_dir: Path) -> dict:

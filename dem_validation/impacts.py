@@ -202,6 +202,9 @@ def _run_chunk(cfg, bed, spec, starts, workdir: Path, dt: float, steps: int, res
     return hist, v_final, escaped, (float(frac.max()) if frac.size else float("nan")), wall, loop
 
 
+MAX_STEPS = 1e7  # time steps of one LIGGGHTS impact run; more is refused as a user mistake
+
+
 def run_ensemble(cfg, bed, spec: ImpactSpec, n: int, seed: int, workdir: Path, jobs: int = 1,
                  progress=None) -> Ensemble:
     """Fire ``n`` impactors at ``bed`` with impact condition ``spec``; LIGGGHTS runs in ``workdir``.
@@ -212,13 +215,19 @@ def run_ensemble(cfg, bed, spec: ImpactSpec, n: int, seed: int, workdir: Path, j
         raise InputError("impacts", f"must be >= 1, got {n}")
     if cfg.bed_motion == "heavy" and bed.kind != "row":
         raise InputError("dem.bed_motion", "'heavy' is available for the row bed only (one bed copy per impactor)")
+    if not (math.isfinite(spec.f) and spec.f >= 0.0):
+        raise InputError("f", f"must be a finite number >= 0, got {spec.f}")
+    dt = _timestep(cfg, spec, bed)
+    steps = (cfg.start_gap + cfg.run_length) * bed.diameter / spec.speed / dt
+    if not steps <= MAX_STEPS:
+        raise InputError("speed", f"the run would take {steps:.3g} steps (> {MAX_STEPS:.0e}): raise the impact "
+                                  "speed, or lower dem.run_length / dem.start_gap, or raise dem.dt_fraction")
+    steps = int(math.ceil(steps))
     aim, starts = _plan(bed, spec, n, seed, cfg.start_gap)
     restitution = spec.e
     if cfg.calibrate_restitution:
         from .calibration import input_restitution  # calibration itself runs impacts
         restitution = input_restitution(cfg, spec.e, spec.speed)
-    dt = _timestep(cfg, spec, bed)
-    steps = int(math.ceil((cfg.start_gap + cfg.run_length) * bed.diameter / spec.speed / dt))
     size = cfg.impactors_per_run
     chunks = [slice(a, min(a + size, n)) for a in range(0, n, size)]
     workdir = Path(workdir)

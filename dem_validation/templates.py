@@ -23,7 +23,10 @@ def render(template: Path, values: dict, out: Path) -> Path:
     the code that fills it cannot drift apart silently.
     """
     template = Path(template)
-    text = template.read_text()
+    try:
+        text = template.read_text()
+    except OSError as exc:
+        raise InputError(f"template {template.name}", f"cannot read {template}: {exc.strerror}") from None
     tpl = string.Template(text)
     names = {m.group("named") or m.group("braced") for m in tpl.pattern.finditer(text)} - {None}
     missing = sorted(names - set(values))
@@ -32,7 +35,10 @@ def render(template: Path, values: dict, out: Path) -> Path:
         raise InputError(f"template {template.name}", f"no value for {', '.join(missing)}")
     if unused:
         raise InputError(f"template {template.name}", f"has no placeholder for {', '.join(unused)}")
-    rendered = tpl.substitute({k: _format(v) for k, v in values.items()})
+    try:
+        rendered = tpl.substitute({k: _format(v) for k, v in values.items()})
+    except ValueError as exc:  # a stray "$" that is not a placeholder
+        raise InputError(f"template {template.name}", f"{exc} (write a literal $ as $$)") from None
     out = Path(out)
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(rendered)

@@ -14,11 +14,17 @@ def hop_fits(diameter: float, density_ratio: float, viscosity: float, ustar: flo
     Threshold from Soulsby & Whitehouse (1997); ``T = (U*^2 - U*c^2)/U*c^2``, ``Ts = theta/theta_c``.
     """
     r = density_ratio - 1.0
+    if r <= 0.0:
+        raise ValueError(f"density ratio must exceed 1, got {density_ratio}")
     d_star = dimensionless_diameter(diameter, density_ratio, viscosity, gravity)
     theta_c = critical_shields_soulsby_whitehouse(d_star)
     theta = ustar**2 / (r * gravity * diameter)
     t = theta / theta_c - 1.0
     scale = math.sqrt(r * gravity * diameter)
+    if t <= 0.0:  # below the threshold of motion the fits do not apply
+        none = {"height_D": None, "length_D": None, "velocity_ustar": None}
+        return {"d_star": d_star, "theta": theta, "theta_c": theta_c, "T": t,
+                "van_rijn": none, "sklar_dietrich": {"height_D": None, "velocity_ustar": None}}
     return {
         "d_star": d_star, "theta": theta, "theta_c": theta_c, "T": t,
         "van_rijn": {"height_D": 0.3 * d_star**0.7 * t**0.5, "length_D": 3.0 * d_star**0.6 * t**0.9,

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lagrangian_model.errors import InputError
+from lagrangian_model.scene import scene_from_dict
 
 SOLVERS = ("boundaryFoam", "simpleFoam")
 TURBULENCE = ("kEpsilon", "kOmegaSST")
@@ -182,6 +183,8 @@ def load_channel_case(case_dir: Path) -> ChannelCase:
         if target == case_dir.resolve() or "openfoam" not in _read_toml(target):
             raise InputError("flow.openfoam_case", f"{target} is not a case with an [openfoam] table")
         return load_channel_case(target)
+    # every other table is a scene table: the model's strict schema checks keys, types, ranges
+    scene_from_dict(scene, source=str(case_dir / "case.toml"))
     config = validate_openfoam_section(scene["openfoam"])
     flow = scene.get("flow", {})
     if flow.get("kind") != "openfoam":

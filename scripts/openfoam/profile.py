@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -99,6 +100,20 @@ def write_profile_outputs(case: ChannelCase, run: RunResult, out_dir: Path, *, p
     return fit
 
 
+OUTPUT_NAMES = ("fit.json", "profile.csv", "profile.png", "flow.vtu", "openfoam_run")
+
+
+def _remove_earlier_outputs(out_dir: Path) -> None:
+    """Remove what an earlier run wrote into ``out_dir``, so a failed run cannot leave a stale
+    result beside new inputs (other files in the directory are left alone)."""
+    for name in OUTPUT_NAMES:
+        path = out_dir / name
+        if path.is_dir():
+            shutil.rmtree(path)
+        elif path.exists():
+            path.unlink()
+
+
 def ensure_profile(case_dir: Path, out_dir: Path | None = None) -> dict:
     """Run (or reuse) the case's OpenFOAM flow and return the fit with ``profile_csv`` and ``fit_json`` paths.
 
@@ -107,6 +122,8 @@ def ensure_profile(case_dir: Path, out_dir: Path | None = None) -> dict:
     first cell centre.
     """
     case = load_channel_case(Path(case_dir))
+    if out_dir is not None:
+        _remove_earlier_outputs(Path(out_dir))
     run_dir = None if out_dir is None else Path(out_dir) / "openfoam_run"
     run = run_case(case, run_dir)
     fit = write_profile_outputs(case, run, Path(out_dir) if out_dir is not None else run.run_dir)

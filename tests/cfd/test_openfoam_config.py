@@ -70,3 +70,23 @@ def test_scene_without_openfoam_table_or_link(tmp_path):
     (tmp_path / "case.toml").write_text('[flow]\nkind = "openfoam"\n')
     with pytest.raises(InputError, match="openfoam_case"):
         load_channel_case(tmp_path)
+
+
+@pytest.mark.parametrize("edit, field", [
+    (("viscosity = 1.0e-6", "viscosty = 1.0e-6"), "fluid.viscosty"),
+    (("[fluid]", "[bogus]\nx = 1\n\n[fluid]"), "bogus"),
+])
+def test_scene_tables_of_a_channel_case_are_strict(tmp_path, edit, field):
+    import shutil
+    from pathlib import Path
+
+    from lagrangian_model.errors import InputError
+    from scripts.openfoam.config import load_channel_case
+
+    case = tmp_path / "case"
+    shutil.copytree(Path(__file__).resolve().parents[2] / "cases" / "channel_boundaryfoam", case)
+    toml = case / "case.toml"
+    toml.write_text(toml.read_text().replace(*edit, 1))
+    with pytest.raises(InputError) as info:
+        load_channel_case(case)
+    assert info.value.field == field
