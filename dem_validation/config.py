@@ -77,8 +77,8 @@ def _checked(cfg: DemConfig) -> DemConfig:
     """Range checks that need more than the type (raise InputError naming ``dem.<key>``)."""
     if cfg.bed_motion not in BED_MOTIONS:
         raise InputError("dem.bed_motion", f"must be one of {', '.join(BED_MOTIONS)}, got {cfg.bed_motion!r}")
-    if cfg.youngs_modulus <= 5.0e6:
-        raise InputError("dem.youngs_modulus", f"LIGGGHTS hertz needs > 5e6 Pa in SI units, got {cfg.youngs_modulus}")
+    if cfg.youngs_modulus < 5.0e6:
+        raise InputError("dem.youngs_modulus", f"LIGGGHTS hertz needs >= 5e6 Pa in SI units, got {cfg.youngs_modulus}")
     if cfg.youngs_modulus > 1.0e9:
         raise InputError("dem.youngs_modulus", "above 1e9 Pa LIGGGHTS needs hard_particles yes (not supported here)")
     if not 0.0 <= cfg.poisson_ratio < 0.5:
@@ -95,6 +95,11 @@ def _checked(cfg: DemConfig) -> DemConfig:
         raise InputError("dem.poured.width", f"must be >= 4 D, got {cfg.poured.width}")
     if not 0.0 < cfg.poured.restitution <= 1.0:
         raise InputError("dem.poured.restitution", f"must be in (0, 1], got {cfg.poured.restitution}")
+    if not 5.0e6 <= cfg.poured.young_modulus_pour <= 1.0e9:
+        raise InputError("dem.poured.young_modulus_pour",
+                         f"must be in [5e6, 1e9] Pa (LIGGGHTS hertz), got {cfg.poured.young_modulus_pour}")
+    if cfg.poured.layers < 1.0:
+        raise InputError("dem.poured.layers", f"must be >= 1, got {cfg.poured.layers}")
     return cfg
 
 

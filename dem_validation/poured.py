@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lagrangian_model.errors import InputError
+
 from . import dumps, hertz
 from .beds import Bed
 from .datafile import write_data
@@ -61,7 +63,11 @@ def poured_bed(cfg, seed: int) -> Bed:
     if not cache.exists():
         cache.parent.mkdir(parents=True, exist_ok=True)
         workdir = Path(tempfile.mkdtemp(prefix="pour-", dir=cache.parent))
-        centres = _settle(cfg, seed, workdir)
+        try:
+            centres = _settle(cfg, seed, workdir)
+        except BaseException:
+            shutil.rmtree(workdir, ignore_errors=True)
+            raise
         tmp = cache.with_name(cache.name + ".tmp.npz")
         np.savez(tmp, centres=centres)
         os.replace(tmp, cache)
@@ -100,4 +106,10 @@ def _settle(cfg, seed: int, workdir: Path) -> np.ndarray:
     atoms = dumps.read_atoms(workdir / "settled.dump")
     centres = np.column_stack([atoms["x"], atoms["y"], atoms["z"]])
     centres[:, :2] %= width
+    # a settled bed rests on the floor and is at most a few layers thick; a pour cut short
+    # leaves the release lattice in mid-air, which must not be cached as a bed
+    if centres[:, 2].min() > 0.6 * d or centres[:, 2].max() > (cfg.poured.layers + 2.0) * d:
+        raise InputError("dem.poured.settle_time",
+                         f"the poured bed has not settled (centres from {centres[:, 2].min() / d:.2f} D to "
+                         f"{centres[:, 2].max() / d:.2f} D above the floor): raise dem.poured.settle_time")
     return centres

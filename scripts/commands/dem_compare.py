@@ -38,7 +38,9 @@ def run(args) -> dict:
     if args.impacts < 10:
         raise InputError("impacts", f"must be >= 10, got {args.impacts}")
     cfg = load_case(args.case or DEFAULT_CASE)
-    plan = study.StudyPlan(thetas=thetas, impacts=args.impacts, seed=args.seed, jobs=max(1, args.jobs))
+    if args.jobs < 1:
+        raise InputError("--jobs", f"must be >= 1, got {args.jobs}")
+    plan = study.StudyPlan(thetas=thetas, impacts=args.impacts, seed=args.seed, jobs=args.jobs)
     work = runs_root() / "dem-compare"
     if work.exists():
         shutil.rmtree(work)

@@ -195,4 +195,7 @@ def load_channel_case(case_dir: Path) -> ChannelCase:
     ustar = _number("flow.ustar", flow["ustar"], 0.0, 100.0)
     depth = _number("flow.depth", flow["depth"], 0.0, 1000.0)
     nu = _number("fluid.viscosity", scene.get("fluid", {}).get("viscosity", 1.0e-6), 0.0, 1.0)
+    if config.ks > 0.1 * depth:
+        raise InputError("openfoam.ks", f"must be <= 0.1 of the depth ({0.1 * depth:.4g} m) for a log layer "
+                                        f"to exist, got {config.ks}")
     return ChannelCase(directory=case_dir, openfoam=config, ustar=ustar, depth=depth, nu=nu)

@@ -1,6 +1,5 @@
 """Guards found in review: case tables, templates, step budgets, calibration cache keys (no LIGGGHTS run)."""
 import math
-from pathlib import Path
 
 import pytest
 
@@ -55,3 +54,15 @@ def test_published_fits_do_not_apply_below_threshold():
     assert fits["T"] < 0 and fits["van_rijn"]["length_D"] is None
     with pytest.raises(ValueError):
         hop_fits(2.47e-3, 0.9, 1e-6, 0.05)
+
+
+@pytest.mark.liggghts
+def test_an_unsettled_pour_is_refused_and_not_cached(liggghts_binary, cfg, tmp_path, monkeypatch):
+    from dem_validation.poured import poured_bed
+
+    monkeypatch.setenv("SALTATION_RUNS", str(tmp_path))
+    short = cfg.replace(poured=__import__("dataclasses").replace(cfg.poured, settle_time=1e-4))
+    with pytest.raises(InputError, match="settle_time"):
+        poured_bed(short, 7)
+    assert not list((tmp_path / "beds").glob("*.npz"))
+    assert not list((tmp_path / "beds").glob("pour-*"))
