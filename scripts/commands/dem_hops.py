@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import shutil
+from pathlib import Path
 
 from lagrangian_model.errors import InputError
 
@@ -25,14 +26,16 @@ def run(args) -> dict:
     from dem_validation.config import REPO_ROOT, load_saltation_case
     from dem_validation.paths import runs_root
 
-    cfg, flow = load_saltation_case(args.case or REPO_ROOT / "cases" / "dem_saltation")
+    case_dir = Path(args.case or REPO_ROOT / "cases" / "dem_saltation")
+    cfg, flow = load_saltation_case(case_dir)
     changes = {k: v for k, v in (("grains", args.grains), ("duration", args.duration), ("ustar", args.ustar))
                if v is not None}
     for key, value in changes.items():
         if not (math.isfinite(value) and value > 0):
             raise InputError(key, f"must be > 0, got {value}")
     flow = dataclasses.replace(flow, **changes)
-    workdir = runs_root() / "dem-hops" / f"seed{args.seed}-n{flow.grains}-t{flow.duration:g}-u{flow.ustar:g}"
+    workdir = (runs_root() / "dem-hops"
+               / f"{case_dir.resolve().name}-seed{args.seed}-n{flow.grains}-t{flow.duration:g}-u{flow.ustar:g}")
     if workdir.exists():
         shutil.rmtree(workdir)
     result = saltation.run(cfg, flow, args.seed, workdir)
