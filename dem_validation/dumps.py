@@ -10,23 +10,32 @@ CONTACT_COLUMNS = ("x1", "y1", "z1", "x2", "y2", "z2", "vx1", "vy1", "vz1", "vx2
                    "id1", "id2", "periodic", "fx", "fy", "fz")
 
 
+def dump_blocks(path: Path, count_item: str, data_item: str):
+    """Yield (step, data lines) for every snapshot of a LIGGGHTS dump file.
+
+    ``count_item``/``data_item``: "NUMBER OF ENTRIES"/"ENTRIES" for ``dump local``,
+    "NUMBER OF ATOMS"/"ATOMS" for ``dump custom``.
+    """
+    with open(path) as fh:
+        lines = iter(fh)
+        for line in lines:
+            if line.startswith("ITEM: TIMESTEP"):
+                step = int(next(lines))
+            elif line.startswith(f"ITEM: {count_item}"):
+                count = int(next(lines))
+            elif line.startswith(f"ITEM: {data_item}"):
+                yield step, [next(lines) for _ in range(count)]
+
+
 def read_contacts(path: Path) -> dict:
     """Contacts of every dumped step: dict of 1-D arrays, ``step`` plus CONTACT_COLUMNS.
 
     Positions m, velocities m/s, force N (on particle ``id1``); ids as int.
     """
     steps, rows = [], []
-    with open(path) as fh:
-        lines = iter(fh)
-        for line in lines:
-            if line.startswith("ITEM: TIMESTEP"):
-                step = int(next(lines))
-            elif line.startswith("ITEM: NUMBER OF ENTRIES"):
-                count = int(next(lines))
-            elif line.startswith("ITEM: ENTRIES"):
-                for _ in range(count):
-                    rows.append(next(lines))
-                steps.extend([step] * count)
+    for step, block in dump_blocks(path, "NUMBER OF ENTRIES", "ENTRIES"):
+        rows.extend(block)
+        steps.extend([step] * len(block))
     table = np.loadtxt(rows, ndmin=2) if rows else np.zeros((0, len(CONTACT_COLUMNS)))
     if table.shape[1] != len(CONTACT_COLUMNS):
         raise ValueError(f"{path}: expected {len(CONTACT_COLUMNS)} contact columns, got {table.shape[1]}")

@@ -120,20 +120,13 @@ def _restitution(cfg, e: float, speed: float) -> float:
 def _read_track(path: Path) -> dict:
     """Every snapshot of the grain track: step -> (ids, x, z)."""
     steps, ids, xs, zs = [], [], [], []
-    with open(path) as fh:
-        lines = iter(fh)
-        for line in lines:
-            if line.startswith("ITEM: TIMESTEP"):
-                step = int(next(lines))
-            elif line.startswith("ITEM: NUMBER OF ATOMS"):
-                count = int(next(lines))
-            elif line.startswith("ITEM: ATOMS"):
-                for _ in range(count):
-                    parts = next(lines).split()
-                    steps.append(step)
-                    ids.append(int(parts[0]))
-                    xs.append(float(parts[1]))
-                    zs.append(float(parts[3]))
+    for step, block in dumps.dump_blocks(path, "NUMBER OF ATOMS", "ATOMS"):
+        for row in block:
+            parts = row.split()
+            steps.append(step)
+            ids.append(int(parts[0]))
+            xs.append(float(parts[1]))
+            zs.append(float(parts[3]))
     return {"step": np.array(steps), "id": np.array(ids), "x": np.array(xs), "z": np.array(zs)}
 
 

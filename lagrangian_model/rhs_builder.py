@@ -14,6 +14,7 @@ each process compiles the right-hand side and driver once, a few seconds.)
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import os
@@ -48,6 +49,7 @@ _CALL = '''\
 '''
 
 
+@functools.lru_cache(maxsize=1)
 def _code_hash() -> str:
     h = hashlib.sha256()
     for path in sorted(_PACKAGE_DIR.rglob("*.py")):

@@ -79,10 +79,7 @@ def _plots(out: Path, theta: float, e: float, f: float, friction: str, ratio: fl
     fig, ax = plt.subplots(figsize=(6, 4))      # Fig. 2 analogue: impulse components vs alpha
     mu = reduced_mass(1.0, ratio)
     for label, ff, style in ((f"f = {f:g}", f, "-"), ("f = 0", 0.0, "--")):
-        J = impulse(mu, v0, alpha, e, ff, friction)
-        ax.plot(deg, J[:, 0], "C0" + style, label=f"J_x, {label}")
-        ax.plot(deg, J[:, 1], "C1" + style, label=f"J_y, {label}")
-    ax.axhline(0.0, color="0.6", lw=0.8)
+        _plot_components(ax, deg, impulse(mu, v0, alpha, e, ff, friction), ("J_x", "J_y"), label, style)
     ax.set(xlabel="collision angle alpha (deg)", ylabel="impulse / (m |v0|)",
            title=f"impact at {math.degrees(theta):g} deg, e = {e:g} ({friction})")
     ax.legend(fontsize=8)
@@ -106,15 +103,19 @@ def _plots(out: Path, theta: float, e: float, f: float, friction: str, ratio: fl
 
     fig, ax = plt.subplots(figsize=(6, 4))      # Fig. 6 analogue: rebound components vs alpha
     for label, ee, ff, style in (("ideal (e = 1, f = 0)", 1.0, 0.0, "--"), (f"e = {e:g}, f = {f:g}", e, f, "-")):
-        v = rebound_velocity(v0, alpha, ee, ff, ratio, friction)
-        ax.plot(deg, v[:, 0], "C0" + style, label=f"u, {label}")
-        ax.plot(deg, v[:, 1], "C1" + style, label=f"v, {label}")
-    ax.axhline(0.0, color="0.6", lw=0.8)
+        _plot_components(ax, deg, rebound_velocity(v0, alpha, ee, ff, ratio, friction), ("u", "v"), label, style)
     ax.set(xlabel="collision angle alpha (deg)", ylabel="rebound velocity / impact speed",
            title=f"rebound for an impact at {math.degrees(theta):g} deg ({friction})")
     ax.legend(fontsize=8)
     paths.append(_save(fig, out / "fig6_rebound.png"))
     return paths
+
+
+def _plot_components(ax, deg, values, names, label: str, style: str) -> None:
+    """Plot the x and y components of ``values`` (rows per angle) against ``deg``, with a zero line."""
+    ax.plot(deg, values[:, 0], "C0" + style, label=f"{names[0]}, {label}")
+    ax.plot(deg, values[:, 1], "C1" + style, label=f"{names[1]}, {label}")
+    ax.axhline(0.0, color="0.6", lw=0.8)
 
 
 def _save(fig, path: Path) -> str:

@@ -15,13 +15,14 @@ from lagrangian_model.errors import RunError
 
 def latest_time(folder: Path) -> Path:
     """The numerically latest time folder in ``folder``."""
-    times = [p for p in folder.iterdir() if p.is_dir() and _is_time(p.name)] if folder.is_dir() else []
+    times = [p for p in folder.iterdir() if p.is_dir() and is_number(p.name)] if folder.is_dir() else []
     if not times:
         raise RunError(f"no time folders in {folder}")
     return max(times, key=lambda p: float(p.name))
 
 
-def _is_time(name: str) -> bool:
+def is_number(name: str) -> bool:
+    """True if ``name`` reads as a float (an OpenFOAM time folder, a number in a log)."""
     try:
         float(name)
     except ValueError:

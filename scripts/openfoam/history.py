@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from lagrangian_model.errors import RunError
+from scripts.openfoam.extract import is_number
 
 _UTAU = re.compile(r"uTau = ([-+0-9.eE]+)")
 SETTLE_WINDOW = 0.25  # fraction of the history over which "settled" is judged
@@ -47,16 +48,8 @@ def _dat_rows(folder: Path) -> np.ndarray:
             for line in dat.read_text().splitlines():
                 if line.strip() and not line.startswith("#"):
                     rows.append([float(t) for t in line.replace("(", " ").replace(")", " ").split()
-                                 if _is_number(t)])
+                                 if is_number(t)])
     return np.array(rows)
-
-
-def _is_number(token: str) -> bool:
-    try:
-        float(token)
-    except ValueError:
-        return False
-    return True
 
 
 def simplefoam_history(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
