@@ -18,11 +18,6 @@ def contact_time(m_eff: float, r_eff: float, e_star: float, speed: float) -> flo
     return 2.868 * (m_eff**2 / (r_eff * e_star**2 * speed)) ** 0.2
 
 
-def max_overlap(m_eff: float, r_eff: float, e_star: float, speed: float) -> float:
-    """Peak overlap of an undamped Hertz impact, m: (15 m* v^2 / (16 E* R*^(1/2)))^(2/5)."""
-    return (15.0 * m_eff * speed**2 / (16.0 * e_star * math.sqrt(r_eff))) ** 0.4
-
-
 def grain_contact_time(cfg, speed: float, mass_ratio: float = math.inf) -> float:
     """Hertz time of an impactor of ``cfg`` on a grain ``mass_ratio`` times heavier, s."""
     m = cfg.mass
