@@ -27,7 +27,7 @@ from pydantic import Field, PrivateAttr, create_model
 from .beds import BED_MODELS
 from .effects import EFFECTS
 from .errors import InputError
-from .integrators.options import IntegratorOptions
+from .integrators.options import integrator_options
 from .options import Options, choice, integer, nearest, number, show, tagged, text, unknown_choice
 from .profiles import log_law_origin
 from .threshold import CRITERIA
@@ -356,14 +356,14 @@ class CaseBase(Options):
 
 
 @functools.lru_cache(maxsize=None)
-def _case_model(effects, beds, openfoam, dem):
+def _case_model(effects, beds, integrator, openfoam, dem):
     solver_table = dict[str, Any]
     fields = {
         "grain": (Grain, Grain()), "fluid": (Fluid, Fluid()),
         "flow": (tagged("kind", "loglaw", FLOWS), LogLawFlow()),
         "initial": (Initial, Initial()), "effects": (effects, effects()),
         "bed": (bed_union(beds), BED_MODELS["splash"].options_model()),
-        "integrator": (IntegratorOptions, IntegratorOptions()), "threshold": (Threshold, Threshold()),
+        "integrator": (integrator, integrator()), "threshold": (Threshold, Threshold()),
         "run": (Run, Run()),
         "reference": (dict[str, ReferenceEntry], {}),
         "openfoam": ((openfoam or solver_table) | None, None),
@@ -375,7 +375,7 @@ def _case_model(effects, beds, openfoam, dem):
 
 def case_model(openfoam=None, dem=None):
     """The case model, with the solver tables' models if given (else those tables stay raw tables)."""
-    return _case_model(effects_model(), bed_models(), openfoam, dem)
+    return _case_model(effects_model(), bed_models(), integrator_options(), openfoam, dem)
 
 
 def validate_case(data: dict, source_dir: Path | None = None, openfoam=None, dem=None,
