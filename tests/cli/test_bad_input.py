@@ -3,14 +3,13 @@
 Each case here failed before the case schema (a traceback, exit 0 or 3, or a wrong key named).
 """
 import shutil
+import warnings
 from pathlib import Path
 
 import pytest
 
 from scripts.cli import main
-
-REPO = Path(__file__).resolve().parents[2]
-CASES = REPO / "cases"
+from support import CASES, REPO
 
 
 def refused(capsys, argv, *words, monkeypatch=None):
@@ -136,3 +135,17 @@ def test_one_vocabulary_no_saltation_table(tmp_path):
         load_saltation_case(case)
     _, flow = load_saltation_case(CASES / "dem_saltation")
     assert flow.B == 5.3 and flow.roughness == pytest.approx(1.235e-3)
+
+
+@pytest.mark.parametrize("table", ["", "y_m,U_m_s\n", "y_m,U_m_s\n\n  \n"], ids=["empty", "header", "blank-rows"])
+def test_an_empty_flow_table_is_one_line_without_warnings(tmp_path, capsys, table):
+    """An empty or header-only ``flow.table`` CSV (numpy's loadtxt once added a UserWarning of two
+    more stderr lines to the error)."""
+    case = tmp_path / "e"
+    case.mkdir()
+    (case / "case.toml").write_text('[flow]\nkind = "table"\ntable = "p.csv"\n')
+    (case / "p.csv").write_text(table)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        refused(capsys, ["hop", "--case", str(case)], "flow.table", "no data rows")
+    assert [str(w.message) for w in caught] == []

@@ -7,13 +7,8 @@ import pytest
 
 from lagrangian_model import compiled_sequences as sequences
 from scripts import progress
-from scripts.cli import main
-
-
-def run_cli(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+from scripts.commands import hops as hops_command
+from support import run_cli
 
 
 def test_one_and_two_threads_give_byte_identical_summaries(capsys, tmp_path):
@@ -85,3 +80,29 @@ def test_a_seed_gives_the_same_streams_with_the_scipy_reference_loop(capsys):
     assert reference["hops"] == compiled["hops"] and reference["deposits"] == compiled["deposits"]
     for key in ("length_D", "height_D", "duration_s"):
         assert reference[key]["mean"] == pytest.approx(compiled[key]["mean"], rel=1e-5)
+
+
+# With a scipy integrator (the Python reference loop) ``hops`` is bounded as the compiled run is: it
+# once recorded every hop of grain 0 for --out (61 hops in the VTK file for --hops 60) and accepted
+# --hops 10000000, about 47 hours of Python loop.
+def test_scipy_out_records_only_the_first_and_last_hops(capsys, tmp_path):
+    out = tmp_path / "sc"
+    code, _, err = run_cli(capsys, "hops", "--integrator", "scipy_rk45", "--hops", "50", "--seed", "2", "--quiet",
+                           "--out", out)
+    assert code == 0, err
+    hop_index = meshio.read(out / "trajectory.vtk").point_data["hop"]
+    assert sorted(set(hop_index)) == list(range(20)) + list(range(31, 51))   # as the compiled path
+
+
+@pytest.mark.parametrize("argv", [["--hops", "10000000"], ["--hops", "1000", "--grains", "100"]])
+def test_scipy_run_sizes_above_the_reference_limit_are_refused_before_any_work(capsys, monkeypatch, argv):
+    monkeypatch.setattr(hops_command, "run_hops", lambda *a, **k: pytest.fail("the reference loop ran"))
+    code, out, err = run_cli(capsys, "hops", "--integrator", "scipy_lsoda", *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "--grains x --hops" in err and f"{sequences.MAX_REFERENCE_HOPS:.0e}" in err
+
+
+def test_the_compiled_limit_is_unchanged():
+    sequences.check_run_size(999, 100, 1)                      # 1e5 hops: compiled, fine
+    with pytest.raises(Exception, match="scipy reference loop"):
+        sequences.check_run_size(999, 101, 1, reference=True)

@@ -7,6 +7,7 @@ second writer is refused; a write error is one line and keeps the earlier result
 from __future__ import annotations
 
 import errno
+import math
 import multiprocessing
 import os
 import shutil
@@ -17,22 +18,17 @@ from pathlib import Path
 
 import pytest
 
-from lagrangian_model.errors import InputError
+import scripts.commands.splash as splash
+from lagrangian_model.errors import InputError, IntegrationError
 from scripts import output
 from scripts.cli import main
-from scripts.output import RESULT_MARKER, atomic_directory, is_result
+from scripts.output import RESULT_MARKER, atomic_directory, first_non_finite, is_result, write_json
 from program_checks import unavailable
+from support import REPO, run_cli
 
-REPO = Path(__file__).resolve().parents[2]
 SPLASH = ["splash", "--theta-in", "45", "--e", "0.6", "--f", "0.4"]
 IMPULSE = ["impulse", "--e", "1", "--f", "0.4", "--v1", "1.25,0.485", "--v2", "1.30,-0.20", "--diameter", "1.36e-3"]
 HOPS = ["hops", "--hops", "2"]
-
-
-def cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def assert_refused(code, out, err, option):
@@ -49,7 +45,7 @@ def snapshot(directory: Path) -> dict:
 
 def splash_result(capsys, target: Path) -> dict:
     """A genuine result (``splash --plot``) at ``target``; returns its snapshot."""
-    assert cli(capsys, *SPLASH, "--plot", target)[0] == 0
+    assert run_cli(capsys, *SPLASH, "--plot", target)[0] == 0
     assert is_result(target)
     return snapshot(target)
 
@@ -63,7 +59,7 @@ def test_a_fake_provenance_beside_a_user_file_is_not_an_earlier_result(capsys, t
     (d / "thesis.tex").write_text("precious")
     (d / "provenance.json").write_text("{}")
     before = snapshot(tmp_path)
-    code, out, err = cli(capsys, *command, option, d)
+    code, out, err = run_cli(capsys, *command, option, d)
     assert_refused(code, out, err, option)
     assert "thesis.tex" in err
     assert snapshot(tmp_path) == before and sorted(os.listdir(tmp_path)) == ["d"]
@@ -90,7 +86,7 @@ def test_a_tampered_result_is_refused_and_left_alone(capsys, tmp_path, tamper):
     else:
         (target / "link").symlink_to(tmp_path)
     before = snapshot(tmp_path)
-    assert_refused(*cli(capsys, *SPLASH, "--plot", target), "--plot")
+    assert_refused(*run_cli(capsys, *SPLASH, "--plot", target), "--plot")
     assert snapshot(tmp_path) == before
     assert sorted(os.listdir(tmp_path)) == ["plots"]   # no lock or temporary left beside it
 
@@ -98,22 +94,22 @@ def test_a_tampered_result_is_refused_and_left_alone(capsys, tmp_path, tamper):
 @pytest.mark.parametrize("command, option", [(SPLASH, "--plot"), (IMPULSE, "--plot"), (HOPS, "--out")])
 def test_an_earlier_result_is_replaced_whole(capsys, tmp_path, command, option):
     target = tmp_path / "result"
-    assert cli(capsys, *command, option, target)[0] == 0
+    assert run_cli(capsys, *command, option, target)[0] == 0
     first = snapshot(target)
     assert RESULT_MARKER in first and is_result(target)
     (target / "stale.txt").write_text("x")   # ... and taken away again: only the listed files
     (target / "stale.txt").unlink()
-    assert cli(capsys, *command, option, target)[0] == 0
+    assert run_cli(capsys, *command, option, target)[0] == 0
     assert is_result(target) and sorted(os.listdir(tmp_path)) == ["result"]
 
 
 @pytest.mark.parametrize("out", [".", "..", "sub/.."])
 def test_out_dot_or_a_parent_of_the_current_directory_is_refused(capsys, tmp_path, monkeypatch, out):
     target = tmp_path / "result"
-    assert cli(capsys, *HOPS, "--out", target)[0] == 0
+    assert run_cli(capsys, *HOPS, "--out", target)[0] == 0
     before = snapshot(tmp_path)
     monkeypatch.chdir(target)
-    code, stdout, err = cli(capsys, *HOPS, "--out", out)
+    code, stdout, err = run_cli(capsys, *HOPS, "--out", out)
     assert_refused(code, stdout, err, "--out")
     assert "current directory or one of its parents" in err
     assert snapshot(tmp_path) == before
@@ -121,7 +117,7 @@ def test_out_dot_or_a_parent_of_the_current_directory_is_refused(capsys, tmp_pat
 
 def test_a_symlink_out_is_refused_before_any_work(capsys, tmp_path, monkeypatch):
     target = tmp_path / "result"
-    assert cli(capsys, *HOPS, "--out", target)[0] == 0
+    assert run_cli(capsys, *HOPS, "--out", target)[0] == 0
     link = tmp_path / "link"
     link.symlink_to(target)
 
@@ -129,7 +125,7 @@ def test_a_symlink_out_is_refused_before_any_work(capsys, tmp_path, monkeypatch)
         raise AssertionError("computed before the output path was checked")
 
     monkeypatch.setattr("scripts.commands.hops.run_hops", no_work)
-    code, out, err = cli(capsys, *HOPS, "--out", link)
+    code, out, err = run_cli(capsys, *HOPS, "--out", link)
     assert_refused(code, out, err, "--out")
     assert "symbolic link" in err and is_result(target)
 
@@ -138,10 +134,10 @@ def test_a_symlink_out_is_refused_before_any_work(capsys, tmp_path, monkeypatch)
 def test_an_existing_file_is_refused_in_one_line(capsys, tmp_path, command, option):
     a_file = tmp_path / "figure.png"
     a_file.write_bytes(b"mine")
-    code, out, err = cli(capsys, *command, option, a_file)
+    code, out, err = run_cli(capsys, *command, option, a_file)
     assert_refused(code, out, err, option)
     assert "not a directory" in err and a_file.read_bytes() == b"mine"
-    code, out, err = cli(capsys, *command, option, a_file / "below")
+    code, out, err = run_cli(capsys, *command, option, a_file / "below")
     assert_refused(code, out, err, option)
 
 
@@ -156,7 +152,7 @@ def test_profile_refuses_a_users_own_files_before_running_openfoam(capsys, tmp_p
         raise AssertionError("OpenFOAM started before --out was checked")
 
     monkeypatch.setattr("scripts.openfoam.profile.run_case", no_run)
-    assert_refused(*cli(capsys, "profile", REPO / "cases" / "channel_boundaryfoam", "--out", out_dir), "--out")
+    assert_refused(*run_cli(capsys, "profile", REPO / "cases" / "channel_boundaryfoam", "--out", out_dir), "--out")
     assert snapshot(tmp_path) == before
 
 
@@ -170,7 +166,7 @@ def test_dem_compare_refuses_a_plain_directory_before_any_liggghts_run(capsys, t
         raise AssertionError("LIGGGHTS started before --out was checked")
 
     monkeypatch.setattr("dem_validation.study.calibration_table", no_run)
-    assert_refused(*cli(capsys, "dem-compare", "--out", docs), "--out")
+    assert_refused(*run_cli(capsys, "dem-compare", "--out", docs), "--out")
     assert snapshot(tmp_path) == before
 
 
@@ -188,7 +184,7 @@ def test_stale_work_directories_of_killed_writers_are_removed(capsys, tmp_path):
         (stale / name).write_text("{}")
     live = tmp_path / ".plots.saltation-tmp-1-x2"   # pid 1 is alive: another writer's, left alone
     live.mkdir()
-    assert cli(capsys, *SPLASH, "--plot", target)[0] == 0
+    assert run_cli(capsys, *SPLASH, "--plot", target)[0] == 0
     assert not stale.exists() and live.exists() and is_result(target)
 
 
@@ -305,13 +301,13 @@ def test_a_command_is_refused_while_another_process_holds_the_target(capsys, tmp
         cwd=REPO, stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "held"
-        code, out, err = cli(capsys, *SPLASH, "--plot", target)
+        code, out, err = run_cli(capsys, *SPLASH, "--plot", target)
         assert_refused(code, out, err, "--plot")
         assert "being written by another saltation run" in err and not target.exists()
     finally:
         holder.kill()
         holder.wait()
-    assert cli(capsys, *SPLASH, "--plot", target)[0] == 0   # a killed holder's lock is free again
+    assert run_cli(capsys, *SPLASH, "--plot", target)[0] == 0   # a killed holder's lock is free again
     assert os.listdir(tmp_path) == ["plots"]
 
 
@@ -327,10 +323,10 @@ def _no_space(*args, **kwargs):
 ])
 def test_a_full_disk_is_one_line_and_keeps_the_earlier_result(capsys, tmp_path, monkeypatch, command, option, writer):
     target = tmp_path / "result"
-    assert cli(capsys, *command, option, target)[0] == 0
+    assert run_cli(capsys, *command, option, target)[0] == 0
     before = snapshot(tmp_path)
     monkeypatch.setattr(writer, _no_space)
-    code, out, err = cli(capsys, *command, option, target)
+    code, out, err = run_cli(capsys, *command, option, target)
     assert_refused(code, out, err, option)
     assert str(target) in err and "No space left on device" in err
     assert snapshot(tmp_path) == before
@@ -345,11 +341,11 @@ def test_a_real_full_file_system_keeps_the_earlier_result(capsys, tmp_path):
         unavailable("cannot mount a tmpfs here (needs root)")
     try:
         target = mount / "plots"
-        assert cli(capsys, *IMPULSE, "--plot", target)[0] == 0
+        assert run_cli(capsys, *IMPULSE, "--plot", target)[0] == 0
         before = snapshot(target)
         free = shutil.disk_usage(mount).free
         (mount / "filler").write_bytes(b"\0" * max(free - 16 * 1024, 0))
-        code, out, err = cli(capsys, *IMPULSE, "--plot", target)
+        code, out, err = run_cli(capsys, *IMPULSE, "--plot", target)
         assert_refused(code, out, err, "--plot")
         assert "No space left on device" in err
         assert snapshot(target) == before and sorted(os.listdir(mount)) == ["filler", "plots"]
@@ -432,9 +428,9 @@ def test_a_result_of_another_command_is_refused_in_one_line(capsys, tmp_path, fi
     """The review's case: ``run --out r`` then ``hops --out r`` replaced the run's report."""
     (command, option), (other, other_option) = first, second
     target = tmp_path / "r"
-    assert cli(capsys, *command, option, target)[0] == 0
+    assert run_cli(capsys, *command, option, target)[0] == 0
     before = snapshot(tmp_path)
-    code, out, err = cli(capsys, *other, other_option, target)
+    code, out, err = run_cli(capsys, *other, other_option, target)
     assert_refused(code, out, err, other_option)
     assert f"it holds a result of 'saltation {command[0]}'" in err
     assert snapshot(tmp_path) == before and os.listdir(tmp_path) == ["r"]
@@ -449,7 +445,7 @@ def test_the_marker_names_the_command_and_a_marker_without_one_is_refused(capsys
     assert marker["command"] == "splash" and marker["format"] == 2
     del marker["command"]   # as an earlier saltation wrote it
     (target / RESULT_MARKER).write_text(json.dumps(marker))
-    code, out, err = cli(capsys, *SPLASH, "--plot", target)
+    code, out, err = run_cli(capsys, *SPLASH, "--plot", target)
     assert_refused(code, out, err, "--plot")
     assert "did not record its command" in err
 
@@ -489,3 +485,23 @@ def test_a_reservation_that_writes_nothing_leaves_no_directory(tmp_path):
     assert (tmp_path / "a" / "b").is_dir()
     output.release_outputs()
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("json_flag", [["--json"], []], ids=["json", "table"])
+@pytest.mark.parametrize("bad", [math.inf, -math.inf, math.nan])
+def test_a_non_finite_result_is_one_line_and_exit_3(capsys, monkeypatch, json_flag, bad):
+    """With or without ``--json`` (which once ended in a ValueError traceback, exit 1; the table
+    printed ``inf`` unchecked)."""
+    monkeypatch.setattr(splash, "run", lambda args: {"a": 1.0, "rebound": {"e_mean": [0.5, bad]}, "z": bad})
+    monkeypatch.setattr(splash, "render", lambda r: f"e = {r['rebound']['e_mean'][1]}")
+    code, out, err = run_cli(capsys, *SPLASH, *json_flag)
+    assert code == 3 and out == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "rebound.e_mean[1]" in err and "not finite" in err      # the first non-finite key, in JSON order
+
+
+def test_write_json_names_the_non_finite_key(tmp_path):
+    with pytest.raises(IntegrationError, match=r"summary.json is not finite: length_D.mean = inf"):
+        write_json(tmp_path / "summary.json", {"length_D": {"mean": math.inf, "std": 0.1}})
+    assert not (tmp_path / "summary.json").exists()
+    assert first_non_finite({"b": [1.0, 2], "a": "inf", "c": None}) is None

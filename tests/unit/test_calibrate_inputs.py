@@ -134,3 +134,38 @@ def test_a_long_fit_shows_its_progress_per_model_ensemble_on_stderr(capsys, tmp_
     lines = [line for line in err.splitlines() if line.startswith("model ensembles")]
     assert lines[0].startswith(f"model ensembles ({rows} per evaluation, at most): 1/{4 * rows} ")
     assert lines[-1].startswith(f"model ensembles ({rows} per evaluation, at most): {4 * rows}/{4 * rows} ")
+
+
+CALIBRATE_MINE = ("--target", "sklar_dietrich", "--hops", "2", "--grains", "2", "--parameters", "C_L",
+                  "--max-evaluations", "2", "--threads", "1", "--name", "mine", "--json")
+
+
+@pytest.mark.parametrize("existing", ["mine.toml", "mine.json"])
+def test_calibrate_refuses_an_existing_file_before_any_fit(tmp_path, capsys, monkeypatch, existing):
+    """``--out DIR --name NAME`` never replaces a file already there (it once did, after the fit, exit 0)."""
+    out = tmp_path / "cal"
+    out.mkdir()
+    (out / existing).write_text("mine\n")
+    monkeypatch.setattr(cal, "calibrate", lambda *a, **k: pytest.fail("the fit ran"))
+    code, stdout, err = run_cli(capsys, "calibrate", RUN4, *CALIBRATE_MINE, "--out", out)
+    assert code == 2 and stdout == ""
+    assert err.count("\n") == 1 and "--name" in err and str(out / existing) in err
+    assert sorted(p.name for p in out.iterdir()) == [existing]
+    assert (out / existing).read_text() == "mine\n"
+
+
+def test_a_file_that_appears_during_the_fit_is_not_replaced(tmp_path, capsys, monkeypatch):
+    """The final step links, never renames over: a file written while the fit ran is kept."""
+    out = tmp_path / "cal"
+    real = cal.calibrate
+
+    def fit_while_the_user_writes(*a, **k):
+        out.mkdir(exist_ok=True)
+        (out / "mine.json").write_text("mine\n")
+        return real(*a, **k)
+
+    monkeypatch.setattr(cal, "calibrate", fit_while_the_user_writes)
+    code, _, err = run_cli(capsys, "calibrate", RUN4, *CALIBRATE_MINE, "--out", out)
+    assert code == 2 and err.count("\n") == 1 and str(out / "mine.json") in err
+    assert sorted(p.name for p in out.iterdir()) == ["mine.json"]
+    assert (out / "mine.json").read_text() == "mine\n"

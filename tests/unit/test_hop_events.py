@@ -1,4 +1,5 @@
 """Hop bookkeeping: failed launches, contacts inside a step, the scipy backend, offsets, records."""
+import json
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ from lagrangian_model.reference_sequence import run_hops
 from lagrangian_model.model import SaltationModel
 from lagrangian_model.scene import load_case, scene_from_dict
 from scripts.scene_options import DEFAULT_CASE
+from support import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -86,3 +88,35 @@ def test_fluid_acceleration_includes_the_added_mass_share():
     extra = model.acceleration(state)[2] - without[2]
     dudy = model.profile.gradient(state[1])[0]
     assert extra == pytest.approx(1000.0 * 1.5 * dudy * 0.1 / (2640.0 + 500.0), rel=1e-12)
+
+
+# A launch from below the bed-contact height, moving up, is kept: ``initial.height_D`` is also where a
+# deposited grain rests in its pocket before re-entrainment (``bed_exchange``), and a grain between two
+# bed grains sits lower than one on their crests (a row of touching spheres: 0.366 D above the crest
+# plane against a contact height of 0.5 D). But a launch that falls back before clearing the contact
+# height made no hop (``hop`` once printed its numbers, height -0.198 D, with no message, exit 0).
+def _pocket_case(tmp_path, v_ustar):
+    case = tmp_path / "low"
+    case.mkdir()
+    (case / "case.toml").write_text(f"[initial]\nheight_D = 0.3\nv_ustar = {v_ustar}\n")
+    return case
+
+
+def test_a_pocket_launch_that_falls_back_is_flagged_and_exits_1(tmp_path, capsys):
+    case = _pocket_case(tmp_path, 0.05)
+    code, out, _ = run_cli(capsys, "hop", "--case", case, "--json")
+    r = json.loads(out)
+    assert code == 1 and r["cleared_bed"] is False and r["launched_below_contact"] is True
+    assert "no hop" in r["message"] and "initial.height_D = 0.3 D" in r["message"]
+    code, out, _ = run_cli(capsys, "hop", "--case", case)
+    assert code == 1 and "error: no hop: the launch from initial.height_D = 0.3 D" in out
+
+
+def test_a_pocket_launch_that_clears_the_bed_is_a_hop_and_says_where_it_started(tmp_path, capsys):
+    case = _pocket_case(tmp_path, 2.0)
+    code, out, _ = run_cli(capsys, "hop", "--case", case, "--json")
+    r = json.loads(out)
+    assert code == 0 and r["cleared_bed"] is True and r["launched_below_contact"] is True and r["message"] is None
+    assert r["height_D"] > 0
+    code, out, _ = run_cli(capsys, "hop", "--case", case)
+    assert code == 0 and "a pick-up from a pocket" in out

@@ -142,7 +142,7 @@ def test_impossible_scenes_are_refused(data, field, words):
 def test_a_launch_from_below_the_contact_height_moving_up_is_allowed():
     """initial.height_D is also the resting height of a deposited grain in its pocket (the
     re-entrainment launch, bed_exchange), which lies below the crest contact height; ``hop``
-    flags such a launch that falls back (tests/reliability/test_launch_below_contact.py)."""
+    flags such a launch that falls back (tests/unit/test_hop_events.py)."""
     scene = scene_from_dict({"initial": {"height_D": 0.3, "v_ustar": 0.05}})
     assert scene.initial["height_D"] == 0.3
 

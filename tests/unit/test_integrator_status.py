@@ -1,5 +1,6 @@
-"""the advice after a non-finite state depends on the integrator.
-Before the fix it always ended "or an adaptive one", also when the method was adaptive."""
+"""``integrators.status_text``: the advice after a non-finite state depends on the integrator (it
+once always ended "or an adaptive one", also when the method was adaptive); other statuses keep
+their text."""
 import numpy as np
 import pytest
 
