@@ -11,11 +11,11 @@ a row marked "not available", and "all" then holds the ones that are.
 
 Each row runs ``--grains`` grains of ``--hops`` hops (``sequences.simulate``, one thread, the
 scene's seed or ``--seed``: every row draws from the same streams) and reports, for hop length
-(D), height (D) and velocity (U*), the mean over the saltation hops and its standard error.
-The standard error treats the grains as the independent replicates (hops of one grain are
-correlated): for grain means m_g of n_g hops, pooled mean m = sum n_g m_g / N,
-
-    SE^2 = G/(G - 1) * sum n_g^2 (m_g - m)^2 / N^2        (G grains, N hops; needs G >= 2).
+(D), height (D) and velocity (U*), the mean over the saltation hops and its standard error,
+as every report gives them: the run's moments pooled by ``lagrangian_model.hop_quantities``
+(grains as the independent replicates, since hops of one grain are correlated: for grain means
+m_g of n_g hops, pooled mean m and N hops in all, SE^2 = sum n_g (m_g - m)^2 / ((G - 1) N);
+``se_from`` says which estimate a row has).
 
 The change relative to the default row, r = m/m0 - 1, carries the propagated error
 SE_r = |m/m0| sqrt((SE/m)^2 + (SE0/m0)^2), which treats the two rows as independent; they
@@ -41,9 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from lagrangian_model import compiled_sequences as sequences
+from lagrangian_model import hop_quantities
 from lagrangian_model.effects import EFFECTS
 from lagrangian_model.errors import InputError, IntegrationError
-from lagrangian_model.compiled_sequences import G_COUNT, G_MEAN
 from scripts.bench import save, scene_defaults
 from scripts.bench.throughput import machine
 from scripts.output import check_output_dir
@@ -81,21 +81,11 @@ def row_sets(default: tuple[str, ...], registered) -> list[tuple[str, tuple[str,
     return rows
 
 
-def grain_statistics(grains: np.ndarray, q: int) -> tuple[float | None, float | None]:
-    """(pooled mean, standard error with grains as replicates) of quantity ``q`` (index of
-    ``sequences.QUANTITIES``) from the per-grain streaming state (G_* fields)."""
-    n = grains[:, G_COUNT]
-    keep = n > 0
-    n, m = n[keep], grains[keep, G_MEAN + q]
-    total = n.sum()
-    if total == 0:
-        return None, None
-    mean = float((n * m).sum() / total)
-    g = len(n)
-    if g < 2:
-        return mean, None
-    se = math.sqrt(g / (g - 1) * float((n ** 2 * (m - mean) ** 2).sum())) / total
-    return mean, se
+def row_statistics(moments: hop_quantities.Moments) -> dict:
+    """``{"mean", "se", "se_from"}`` of each of ``QUANTITIES`` and the duration (s), from a run's
+    pooled hop-quantity moments (``hop_quantities.statistics``)."""
+    stats = hop_quantities.statistics(moments)
+    return {name: {k: stats[name][k] for k in ("mean", "se", "se_from")} for name in (*QUANTITIES, "duration_s")}
 
 
 def relative_change(mean, se, mean0, se0) -> tuple[float | None, float | None]:
@@ -128,9 +118,7 @@ def measure_row(args, scene_name: str, names: tuple[str, ...], hops: int, grains
     run = sequences.simulate(model, hops, seed, grains, threads=1)
     row = {"hops": run.statistics["hops"], "hops_simulated": run.statistics["hops_simulated"],
            "seed": seed, "integrator": model.method, "seconds": run.seconds}
-    for name in QUANTITIES + ("duration_s",):
-        mean, se = grain_statistics(run.grains, sequences.QUANTITIES.index(name))
-        row[name] = {"mean": mean, "se": se}
+    row.update(row_statistics(run.moments))
     row["seconds_per_hop"] = run.seconds / max(row["hops_simulated"], 1)
     row["hops_per_s"] = row["hops_simulated"] / run.seconds if run.seconds > 0 else None
     if "turbulence" in names:

@@ -50,7 +50,7 @@ def test_tiny_run_writes_the_rows_of_every_scene(tiny_run, capsys):
                 continue
             assert line["available"] == "yes"
             for q in effects.QUANTITIES:
-                assert r[q]["mean"] > 0 and r[q]["se"] >= 0
+                assert r[q]["mean"] > 0 and r[q]["se"] >= 0 and r[q]["se_from"] == "grain_means"
                 if r is not base:
                     rc = r["relative_change"][q]
                     assert rc["value"] == pytest.approx(r[q]["mean"] / base[q]["mean"] - 1)
@@ -70,16 +70,18 @@ def test_rows_of_unregistered_effects_are_not_available():
     assert effects.row_sets(("drag",), ["drag"])[-1] == ("all", ("drag",), False)
 
 
-def test_grain_standard_error_treats_grains_as_replicates():
+def test_the_standard_error_is_the_one_pooling_of_the_hop_quantities():
+    """Grains as replicates: for grain means m_g of n_g hops, SE^2 = sum n_g (m_g - m)^2 / ((G - 1) N)."""
     import numpy as np
 
-    from lagrangian_model.compiled_sequences import G_COUNT, G_MEAN, N_QUANTITIES
-    grains = np.zeros((3, G_MEAN + N_QUANTITIES))
-    grains[:, G_COUNT] = [2, 2, 0]          # the third grain never hopped: left out
-    grains[:, G_MEAN] = [1.0, 3.0, 99.0]
-    mean, se = effects.grain_statistics(grains, 0)
-    # m = 2; SE^2 = 2/1 * (4 * 1 + 4 * 1) / 16 = 1
-    assert mean == pytest.approx(2.0) and se == pytest.approx(1.0)
+    from lagrangian_model.compiled_sequences import G_COUNT, G_MEAN, N_QUANTITIES, grain_moments
+    from lagrangian_model.hop_quantities import SE_FROM_GRAINS
+    grains = np.zeros((3, G_MEAN + 2 * N_QUANTITIES))
+    grains[:, G_COUNT] = [1, 3, 0]          # the third grain never hopped: left out
+    grains[:, G_MEAN] = [0.0, 4.0, 99.0]
+    length = effects.row_statistics(grain_moments(grains))["length_D"]
+    # m = 3; sum n_g (m_g - m)^2 = 9 + 3 = 12; SE^2 = 12 / (1 * 4) = 3
+    assert length == {"mean": pytest.approx(3.0), "se": pytest.approx(3.0 ** 0.5), "se_from": SE_FROM_GRAINS}
     value, err = effects.relative_change(3.0, 0.3, 2.0, 0.2)
     assert value == pytest.approx(0.5) and err == pytest.approx(1.5 * (0.1 ** 2 + 0.1 ** 2) ** 0.5)
 
