@@ -1,5 +1,5 @@
-"""The one run store for every expensive step (model ensembles, OpenFOAM runs, LIGGGHTS
-ensembles, poured beds, restitution calibrations, sweep blocks).
+"""The one run store for every expensive step (model ensembles, integrator.accuracy measurements,
+OpenFOAM runs, LIGGGHTS ensembles, poured beds, restitution calibrations, sweep blocks).
 
 It lives in ``lagrangian_model`` because that is the one package both ``dem_validation`` and
 ``scripts`` may import, and it is built on :mod:`lagrangian_model.storage` (root, locks,

@@ -25,10 +25,19 @@ made from accuracy-cost measurements on the scene itself, in three parts:
 Integration errors follow the tolerance (the seams of the right-hand side are located,
 core.py), so the ladder is monotone in practice and its half-decade spacing is the resolution
 of the choice.
+
+The measurements of parts 1 and 2 (the pilot's relative SE and the points) depend on the scene,
+its profile and the seed, not on the run's size or on ``integrator.method``, ``rtol`` and
+``accuracy`` (which only pick among the points). With ``store`` they are kept in the run store
+(kind ``integrator-pilot``, keyed on exactly those inputs, the package's code and the numba
+and numpy versions), so a rebuild of the model ensemble, also one of another size or target,
+reuses them instead of measuring again.
 """
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -39,6 +48,8 @@ METHODS = ("dopri5", "rosenbrock")
 PILOT_GRAINS, PILOT_HOPS, PILOT_RTOL = 8, 20, 1e-8
 N_LAUNCHES = 12
 REFERENCE_RTOL = 1e-13
+STORE_KIND = "integrator-pilot"
+CHOOSING = ("method", "rtol", "accuracy")   # integrator options that pick among the points, not measure them
 
 
 def pilot(model, seed: int) -> tuple[np.ndarray, float]:
@@ -82,6 +93,45 @@ def measure(model, states) -> list[dict]:
     return points
 
 
+def measurements(model, seed: int) -> tuple[float, list[dict]]:
+    """(relative SE of the mean hop length per grain mean x sqrt(grains), accuracy-cost points) of
+    the scene: the pilot (:func:`pilot`) and the points measured from its launches (:func:`measure`)."""
+    states, se_grain = pilot(model, seed)
+    return se_grain, measure(model, states)
+
+
+def store_step(model, seed: int):
+    """The run-store step of the scene's :func:`measurements`: keyed on the model's tables (the
+    integrator's without the options in ``CHOOSING``; not ``run``, whose sizes only scale the
+    target), its profile and ``seed``."""
+    import numba
+
+    from .. import run_store
+    from ..scene import MODEL_TABLES
+
+    tables = model.scene.to_dict()
+    scene = {name: tables[name] for name in MODEL_TABLES if name not in ("integrator", "run")}
+    scene["integrator"] = {k: v for k, v in tables["integrator"].items() if k not in CHOOSING}
+    inputs = {"scene": scene, "seed": seed,
+              "profile": {"kind": type(model.profile).__name__, "params": model.profile.params}}
+    return run_store.step(STORE_KIND, inputs, code=run_store.code_hash(Path(__file__).resolve().parents[1]),
+                          solvers={"numba": numba.__version__, "numpy": np.__version__})
+
+
+def stored_measurements(model, seed: int) -> tuple[float, list[dict]]:
+    """:func:`measurements`, measured once per :func:`store_step` key and then read from the run store."""
+    from .. import run_store
+
+    def build(work: Path) -> None:
+        se_grain, points = measurements(model, seed)
+        data = {"relative_se_per_grain": se_grain, "points": points}
+        (work / "pilot.json").write_text(json.dumps(data, indent=1, sort_keys=True, allow_nan=False) + "\n")
+
+    path, _ = run_store.fetch(store_step(model, seed), build)
+    data = json.loads((path / "pilot.json").read_text())
+    return data["relative_se_per_grain"], data["points"]
+
+
 def choose(points: list[dict], target: float, method: str | None = None) -> dict | None:
     """The cheapest point (fewest RHS per hop) with error <= ``target`` (of ``method`` only if
     given), or None."""
@@ -89,9 +139,10 @@ def choose(points: list[dict], target: float, method: str | None = None) -> dict
     return min(ok, key=lambda p: (p["rhs_per_hop"], -p["rtol"])) if ok else None
 
 
-def select(model, grains: int, hops: int, seed: int) -> dict:
+def select(model, grains: int, hops: int, seed: int, store: bool = False) -> dict:
     """The integrator choice of a run of ``grains`` x ``hops`` (see the module docstring):
-    ``{method, rtol, chosen_by, why, target_error, relative_se, points}``."""
+    ``{method, rtol, chosen_by, why, target_error, relative_se, points}``; ``store``: the
+    measurements come from the run store (:func:`stored_measurements`)."""
     integ = model.scene.integrator
     given = model.scene.case.integrator.model_fields_set
     if "rtol" in given:
@@ -102,10 +153,9 @@ def select(model, grains: int, hops: int, seed: int) -> dict:
         return {"method": integ["method"], "rtol": integ["rtol"], "chosen_by": "integrator.method",
                 "why": f"integrator.method = {integ['method']} has no accuracy-cost ladder (only {', '.join(METHODS)}): "
                        f"its rtol {integ['rtol']:g}", "target_error": None, "relative_se": None, "points": []}
-    states, se_grain = pilot(model, seed)
+    se_grain, points = (stored_measurements if store else measurements)(model, seed)
     relative_se = se_grain / math.sqrt(grains) * math.sqrt(PILOT_HOPS / max(hops, 1))
     target = integ["accuracy"] * relative_se
-    points = measure(model, states)
     only = integ["method"] if "method" in given else None
     best = choose(points, target, only)
     if best is None:

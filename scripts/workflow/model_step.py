@@ -64,7 +64,8 @@ def _build(scene, profile, update, work: Path) -> None:
     from lagrangian_model.integrators.accuracy import select, with_integrator
 
     model = SaltationModel(scene, profile=profile)
-    choice = select(model, scene.run["grains"], scene.run["hops"], scene.run["seed"])   # integrator.accuracy
+    # integrator.accuracy, its measurements kept in the run store
+    choice = select(model, scene.run["grains"], scene.run["hops"], scene.run["seed"], store=True)
     model = with_integrator(model, choice["method"], choice["rtol"])
     run = simulate_ensemble(model, scene.run["hops"], scene.run["seed"], scene.run["grains"],
                             scene.run["threads"] or None, progress=update)

@@ -299,7 +299,8 @@ def test_a_run_killed_mid_way_leaves_no_result_that_looks_complete(tmp_path, mom
             proc.kill()
     assert not target.exists()
     kinds = {p.parent.name for p in complete_entries(tmp_path / "store")}
-    assert kinds == (set() if in_model else {"model-ensemble"})
+    # integrator.accuracy's measurements, taken at the start of the model step, may be complete
+    assert kinds <= {"integrator-pilot"} if in_model else kinds == {"integrator-pilot", "model-ensemble"}
     done = subprocess.run(command("3"), cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert is_result(target) and not _hidden_work_dirs(target.parent, target.name)

@@ -36,3 +36,38 @@ def test_the_choice_meets_its_target_and_an_unreachable_one_is_refused():
     strict = SaltationModel(model.scene.replace({"integrator": {"accuracy": 1e-9}}))
     with pytest.raises(InputError, match="integrator.accuracy.*not reachable.*smallest hop-length error"):
         select(strict, 32, 200, 1)
+
+
+def test_a_model_step_rebuild_reuses_the_stored_pilot_and_makes_the_same_choice(tmp_path, monkeypatch):
+    """The measurements are a run-store entry keyed on the scene: a second build of the model
+    ensemble (its entry gone) and one of another size measure nothing again."""
+    import json
+    import math
+
+    from lagrangian_model.integrators import accuracy
+    from scripts.workflow import model_step
+
+    monkeypatch.setenv("SALTATION_RUNS", str(tmp_path / "runs"))
+    calls = {"pilot": 0, "measure": 0}
+
+    def counted(name):
+        real = getattr(accuracy, name)
+
+        def call(*a, **k):
+            calls[name] += 1
+            return real(*a, **k)
+        return call
+
+    for name in calls:
+        monkeypatch.setattr(accuracy, name, counted(name))
+    scene = load_scene(SEED_CASE).replace({"run": {"grains": 2, "hops": 4, "threads": 1}})
+    choices = []
+    for i, hops in enumerate((4, 4, 16)):
+        work = tmp_path / f"build-{i}"
+        work.mkdir()
+        model_step._build(scene.replace({"run": {"hops": hops}}), None, lambda *a: None, work)
+        choices.append(json.loads((work / "ensemble.json").read_text())["statistics"]["integrator"])
+    assert calls == {"pilot": 1, "measure": 1}
+    assert choices[1] == choices[0] and choices[0]["chosen_by"] == "integrator.accuracy"
+    # the longer run's target is the same pilot's, scaled by sqrt(pilot hops / run hops)
+    assert choices[2]["relative_se"] == pytest.approx(choices[0]["relative_se"] * math.sqrt(4 / 16), rel=1e-12)
