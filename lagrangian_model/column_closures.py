@@ -15,7 +15,11 @@ step (``inv_dt`` = 1/dt) or for the steady state (``inv_dt`` = 0), from a start 
   surface), with which clear water under the linear total stress follows the log law
   U*/kappa ln((z - z_b)/d) exactly (Nezu & Rodi 1986 use the same factor). Newton's method on
   the velocity (the flux a (nu + l^2 |g|) g of the face gradient g is C^1, its derivative
-  a (nu + 2 l^2 |g|) > 0), with a backtracking line search.
+  a (nu + 2 l^2 |g|) > 0), with a backtracking line search. ``viscous_stress = false`` leaves
+  the molecular viscosity out of the flux: the fully rough wall, where the roughness elements'
+  form drag carries the stress to the wall and the velocity follows the rough log law whatever
+  U* y0 / nu (with no slip at y0 and the viscous stress kept, a wall with kappa U* y0 below nu
+  is smooth-like and slower near the bed than that law). Needs ``bed_offset_m`` > 0.
 - ``k_omega``: Wilcox's k-omega as OpenFOAM v1912's ``kOmega`` (coefficients of Wilcox 1998:
   beta* = 0.09, beta = 0.072, gamma = 0.52, sigma_k = sigma_omega = 0.5; nu_t = k/omega, no
   limiter), resolved to a rough wall with Wilcox's (1988) boundary value
@@ -403,6 +407,9 @@ class MixingLengthOptions(Options):
                          description="height of the bottom face above the plane where l_m vanishes (0: the "
                                      "bottom face; y0 for a rigid bed at the log-law origin)") = 0.0
     free_surface_factor: bool = False   # l_m times sqrt((H - z)/(H - z_b)): the log law exactly (Nezu & Rodi 1986)
+    # False: the fully rough wall, the momentum flux is rho (1 - phi) nu_t dU/dz alone (the form drag
+    # of the roughness, not the viscous stress, carries the stress to the wall: the rough log law)
+    viscous_stress: bool = True
 
 
 class KOmegaOptions(Options):
@@ -441,6 +448,10 @@ class Laminar:
         """(kappa, phi_max, bed offset, free-surface factor) of the mixing length; kappa = 0: none."""
         return 0.0, 1.0, 0.0, False
 
+    def _flux_viscosity(self, column) -> float:
+        """The molecular viscosity in the momentum flux, m^2/s."""
+        return column.viscosity
+
     def solve(self, column, forcing, start: dict | None, old: dict | None, inv_dt: float):
         """One solve: from ``start`` (cell fields; None: the closure's own first guess), of the
         steady state (``inv_dt`` = 0) or of a backward-Euler step from ``old``. Returns (cell
@@ -450,7 +461,7 @@ class Laminar:
         u_old = u_start if old is None else old["u"]
         u, nu_t, fluid, grain, iterations, residual, status = mixing_length_column(
             grid.faces, grid.inverse_spacing, grid.interpolation_weights, f.solid_fraction, f.drag_coefficient,
-            f.particle_velocity, f.force_density, column.density, column.viscosity, column.body_force,
+            f.particle_velocity, f.force_density, column.density, self._flux_viscosity(column), column.body_force,
             *self._length_options(), u_start, start is None, u_old, inv_dt, column.tolerance, column.max_iterations)
         return {"u": u}, nu_t, fluid, grain, iterations, residual, status
 
@@ -464,6 +475,13 @@ class MixingLength(Laminar):
     def _length_options(self) -> tuple:
         o = self.options
         return o.kappa, o.max_solid_fraction, o.bed_offset_m, o.free_surface_factor
+
+    def _flux_viscosity(self, column) -> float:
+        if not self.options.viscous_stress and self.options.bed_offset_m <= 0.0:
+            raise InputError("mixing_length.viscous_stress", "false needs mixing_length.bed_offset_m > 0 (the "
+                                                             "roughness length y0): with l_m = 0 at the wall "
+                                                             "nothing carries the stress there")
+        return column.viscosity if self.options.viscous_stress else 0.0
 
 
 class KOmega(Laminar):

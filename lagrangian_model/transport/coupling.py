@@ -12,10 +12,12 @@ fluid stress left at the bed is the threshold stress exactly: tau_f(0) = tau - n
 and tau_f(y) = tau_total(y) - integral_y^H f_p.
 
 The flow: ``fluid_column.FluidColumn`` from the log-law origin y0 to the surface H, mixing-length
-closure with l = kappa y sqrt((H - y)/(H - y0)) (which gives the case's log law in clear water
-where the viscous stress is negligible, kappa U* y0 >> nu; with no slip at y0 the viscous stress
-slows the clear-water column below the log law where it is not: 3-7 % for Run 4's grain at
-U* = 0.075 m/s, kappa U* y0 = 2.3 nu), driven by G = rho U*^2 / (H - y0) so that the total stress at the bed is rho U*^2;
+closure with l = kappa y sqrt((H - y)/(H - y0)), no slip at y0 on a fully rough wall (the
+turbulent flux alone, ``viscous_stress=False``: the roughness' form drag, not the viscous stress,
+carries the stress to the bed, as in the case's rough log law; the clear-water column is then
+that log law to 0.2 % above 0.5 D whatever kappa U* y0 / nu, where with the viscous stress it
+was 0.4 of it at 0.6 D for 0.5 mm sand), driven by G = rho U*^2 / (H - y0) so that the total
+stress at the bed is rho U*^2;
 the grains' force enters as the column's explicit force density (no solid fraction: the grains'
 volume is neglected). The profile handed back to the grains is ``ColumnState.as_profile(y0)``.
 
@@ -47,7 +49,7 @@ def scene_column(scene, cells: int) -> FluidColumn:
     grid = ColumnGrid.graded(y0, depth, cells, first)
     body = fluid["density"] * fl["ustar"] ** 2 / (depth - y0)
     return FluidColumn(grid, fluid["density"], fluid["viscosity"], body, "mixing_length", kappa=fl["kappa"],
-                       bed_offset_m=y0, free_surface_factor=True)
+                       bed_offset_m=y0, free_surface_factor=True, viscous_stress=False)
 
 
 def force_density(grid: ColumnGrid, samples, sampled_time_s: float, n_m: float) -> np.ndarray:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from lagrangian_model.errors import IntegrationError
+from lagrangian_model.errors import InputError, IntegrationError
 from lagrangian_model.scene import load_case
 from lagrangian_model.threshold import transport_stage
 from lagrangian_model.transport import coupling
@@ -35,10 +35,13 @@ def test_no_moving_grains_reproduce_the_clear_water_profile_exactly():
     assert np.max(np.abs(faint.u - clear.u)) / np.max(clear.u) < 1e-9
 
 
-def test_clear_water_column_is_the_case_log_law_where_viscosity_is_negligible():
-    # kappa U* y0 = 2.3 nu in Run 4: the viscous stress slows the column 3-7 % below the log law
-    # there; with nu / 100 the mixing length acts nearly alone and gives the log law (0.17 %)
-    scene = SCENE.replace({"fluid": {"viscosity": 1e-8}})
+@pytest.mark.parametrize("case", ["transport_run4", "transport_sand_0p5mm"])
+def test_clear_water_column_is_the_case_log_law_on_its_rough_wall(case):
+    # kappa U* y0 = 1.4 nu (Run 4) and 0.11 nu (sand) at 1.2 theta_c: with the viscous stress and no
+    # slip at y0 the column was 10 % (Run 4) and 58 % (sand) slower than the log law at 0.6 D; on the
+    # fully rough wall (turbulent flux only) it is the case's rough log law
+    base = load_case(CASES / case)
+    scene = scene_at(base, 1.2 * transport_stage(base)["shields_critical"])
     column = coupling.scene_column(scene, 80)
     state = column.steady(coupling.ColumnForcing.clear_water(column.grid))
     fl = scene.flow
@@ -46,6 +49,23 @@ def test_clear_water_column_is_the_case_log_law_where_viscosity_is_negligible():
     above = y > 0.5 * scene.grain["diameter"]
     log_law = fl["ustar"] / fl["kappa"] * np.log(y[above] / fl["y0"])
     assert np.max(np.abs(state.u[above] / log_law - 1.0)) < 3e-3
+
+
+def test_column_without_viscous_stress_needs_a_roughness_length():
+    grid = coupling.ColumnGrid.uniform(0.0, 0.01, 10)
+    with pytest.raises(InputError, match="mixing_length.viscous_stress"):
+        coupling.FluidColumn(grid, 1000.0, 1e-6, 1.0, "mixing_length", viscous_stress=False).steady(
+            coupling.ColumnForcing.clear_water(grid))
+
+
+def test_sand_coupled_grains_are_picked_up_and_transport():
+    # the coupled near-bed flow (fluid stress tau_c at the bed) on the rough wall moves the resting
+    # sand grain (mobility > 1), so the coupled Q* is not 0
+    scene = load_case(CASES / "transport_sand_0p5mm")
+    opts = scene.case.transport.model_copy(update={"hops": 20, "grains": 8, "sampled_grains": 4})
+    p = transport_point(scene, 0.09, opts, threads=1)
+    assert "reason" not in p, p.get("reason")
+    assert p["coupled"]["grains_at_rest_for_good"] == 0 and p["Q_star"] > 0.0
 
 
 def _synthetic_evaluate(gain):
