@@ -55,7 +55,7 @@ def summary(state) -> dict:
 
 def write(state, out: Path, title: str) -> list:
     """The transport plots (``saltation transport``'s) into ``out``."""
-    from scripts.commands.transport import write_plots
+    from .transport_figures import write_plots
 
     return [(name, PLOT_CAPTIONS.get(name)) for name in write_plots(out, state.transport_curve)]
 
