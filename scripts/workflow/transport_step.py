@@ -1,7 +1,10 @@
 """The ``transport`` step of ``saltation run``: the case's bed-load curve Q*(theta) from its
 ``[transport]`` table (``lagrangian_model.transport.curve``), clear water and coupled to the
 flow as the table says. Not stored in the run store: the ensembles are re-run (seconds per point).
-Its summary table is ``bedload`` (``transport`` is the flow's threshold table).
+Its summary table is ``bedload`` (``transport`` is the flow's threshold table): the fits, every
+point, and for a ``[reference]`` the first REFERABLE_POINTS points by their index in the case's
+Shields range (0: the lowest), ``bedload.point_<i>.shields`` and ``bedload.point_<i>.Q_star``
+({mean, se}: the final Q*, coupled where the coupling is on, and its standard error).
 """
 from __future__ import annotations
 
@@ -11,6 +14,8 @@ from lagrangian_model.transport.curve import shields_numbers, transport_curve
 from lagrangian_model.transport.options import transport_options
 
 from .step import Step
+
+REFERABLE_POINTS = 10   # points a [reference] may name (bedload.point_0 ... point_9)
 
 PLOT_CAPTIONS = {
     "q_star.png": "Q*(theta) of the model beside the published bed-load laws",
@@ -50,7 +55,18 @@ def summary(state) -> dict:
     """``bedload``: closure, coupling, the fits, monotonicity and every point (no wall times)."""
     r = state.transport_curve
     keep = ("closure", "coupling", "threshold", "fit", "fit_clear_water", "monotonic", "points")
-    return {"bedload": _without_times({k: r[k] for k in keep if k in r})}
+    table = {k: r[k] for k in keep if k in r}
+    for i, p in enumerate(r["points"][:REFERABLE_POINTS]):
+        table[f"point_{i}"] = {"shields": p["shields"], "Q_star": final_q_star(p)}
+    return {"bedload": _without_times(table)}
+
+
+def final_q_star(point: dict) -> dict:
+    """{mean, se} of a point's final Q* (coupled if it was coupled, else clear water); se 0 where
+    Q* = 0 was decided without an ensemble (below threshold, no balance)."""
+    final = point.get("coupled") or point.get("clear_water")
+    se = final["Q_star"]["se"] if final and final["Q_star"]["value"] == point["Q_star"] else 0.0
+    return {"mean": point["Q_star"], "se": se}
 
 
 def write(state, out: Path, title: str) -> list:
@@ -62,5 +78,7 @@ def write(state, out: Path, title: str) -> list:
 
 STEP = Step(name="transport", run=run, check=check, tables=("transport",), state=("transport_curve",),
             summary=summary, quantities=("bedload.fit.exponent", "bedload.fit.prefactor",
-                                         "bedload.fit_clear_water.exponent"),
+                                         "bedload.fit_clear_water.exponent",
+                                         *(f"bedload.point_{i}.{q}" for i in range(REFERABLE_POINTS)
+                                           for q in ("shields", "Q_star.mean"))),
             write=write)
