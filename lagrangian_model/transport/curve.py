@@ -45,22 +45,34 @@ def power_fit(excess, q_star) -> dict | None:
     return {"exponent": float(b), "prefactor": float(math.exp(log_a)), "points": len(pts)}
 
 
-def transport_curve(scene, threads=None, progress=None) -> dict:
+def serial_points(scene, thetas, opts, threads=None, progress=None) -> list[dict]:
+    """``point.transport_point`` at each Shields number in turn; ``progress(done, total)`` after each."""
+    points = []
+    for i, theta in enumerate(thetas):
+        points.append(transport_point(scene, theta, opts, threads))
+        if progress is not None:
+            progress(i + 1, len(thetas))
+    return points
+
+
+def transport_curve(scene, threads=None, progress=None, run_points=None) -> dict:
     """Every point of the case's curve (``point.transport_point``), with the ratios of Q* to
     REFERENCE_LAWS, the fitted exponents (clear water and coupled), whether Q* rises with theta,
-    and the wall time per point (s). ``progress(done, total)`` after each point."""
+    and the wall time per point (s). ``progress(done, total)`` after each point.
+    ``run_points(scene, thetas, opts, progress)`` computes the points (each independent of the
+    others: its clear-water ensemble and its own fixed point), in the order of ``thetas``;
+    None: one after the other here, on ``threads`` threads each."""
     opts = transport_options(scene)
     thetas = shields_numbers(scene, opts)
-    points = []
     t0 = time.perf_counter()
-    for i, theta in enumerate(thetas):
-        p = transport_point(scene, theta, opts, threads)
+    if run_points is None:
+        points = serial_points(scene, thetas, opts, threads, progress)
+    else:
+        points = run_points(scene, thetas, opts, progress)
+    for p in points:
         for name in REFERENCE_LAWS:
             law = p["laws"][name]
             p[f"ratio_to_{name}"] = p["Q_star"] / law if law > 0 else None
-        points.append(p)
-        if progress is not None:
-            progress(i + 1, len(thetas))
     seconds = time.perf_counter() - t0
     excess = [p["excess_shields"] for p in points]
     moving = [p for p in points if "clear_water" in p]

@@ -65,3 +65,33 @@ def test_a_directory_of_user_files_is_refused_before_any_work(tmp_path, capsys, 
     code, _, err = run_cli(capsys, "transport", CASES / "transport_run4", "--out", out)
     assert code == 2 and "--out" in err
     assert (out / "notes.txt").read_text() == "keep"
+
+
+def _without_times(value):
+    if isinstance(value, dict):
+        return {k: _without_times(v) for k, v in value.items() if "seconds" not in k}
+    if isinstance(value, list):
+        return [_without_times(v) for v in value]
+    return value
+
+
+def test_points_on_a_dask_cluster_give_the_serial_numbers(tmp_path, capsys):
+    # two coupled points, each its own task on a local cluster of two processes: the same seeded
+    # ensembles and fixed points, so the same numbers as one after the other
+    case = _case(tmp_path, "ustar = [0.06, 0.09]\nhops = 8\ngrains = 4\nsampled_grains = 2\n"
+                           "max_iterations = 6\ntolerance = 0.05\n")
+    serial = run_json(capsys, "transport", case, "--quiet", "--threads", "1")
+    parallel = run_json(capsys, "transport", case, "--quiet", "--workers", "2")
+    assert all(p["Q_star"] > 0.0 and "coupling" in p for p in serial["points"])
+    assert _without_times(parallel["points"]) == _without_times(serial["points"])
+
+
+@pytest.mark.parametrize("argv, key", [
+    (("--workers", "0"), "--workers"),
+    (("--scheduler", "localhost:8786"), "--scheduler"),
+    (("--workers", "2", "--threads", "2"), "--threads"),
+])
+def test_bad_parallel_options_are_refused(tmp_path, capsys, argv, key):
+    case = _case(tmp_path, "ustar = [0.06]\ncoupling = false\n")
+    code, out, err = run_cli(capsys, "transport", case, "--quiet", *argv)
+    assert code == 2 and key in err and out == ""
