@@ -107,15 +107,18 @@ def _trapezoid_weights(t: np.ndarray) -> np.ndarray:
     return w
 
 
-def force_samples(ens: Ensemble) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Per sampled grain: (heights y in m, force x time weight in N s) of every recorded row."""
+def force_samples(ens: Ensemble) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per sampled grain: (heights y in m, force x time weight in N s, time weight in s) of every
+    recorded row."""
     out = []
     for flights in ens.flights:
-        ys, impulses = [np.zeros(0)], [np.zeros(0)]
+        ys, impulses, weights = [np.zeros(0)], [np.zeros(0)], [np.zeros(0)]
         for f in flights:
+            w = _trapezoid_weights(f.t)
             ys.append(f.states[:, 1])
-            impulses.append(flight_forces(ens.model, f) * _trapezoid_weights(f.t))
-        out.append((np.concatenate(ys), np.concatenate(impulses)))
+            impulses.append(flight_forces(ens.model, f) * w)
+            weights.append(w)
+        out.append((np.concatenate(ys), np.concatenate(impulses), np.concatenate(weights)))
     return out
 
 

@@ -19,6 +19,7 @@ class TransportOptions(Options):
     ustar: list[number(1e-6, 10.0, unit="m/s")] = Field(default=None, min_length=1, max_length=100)
     closure: choice(CLOSURES, "what fixes the number of moving grains") = "momentum"
     coupling: bool = True
+    solid_fraction: bool = False   # coupled: the moving grains' volume fraction phi(y) passed to the column too
     hops: integer(1, 100_000, description="hops per grain after the first") = 40
     grains: integer(2, 10_000, description="grains of the ensemble") = 16
     sampled_grains: integer(2, 1000, description="grains whose flights are recorded (force profile)") = 6

@@ -92,7 +92,8 @@ def transport_point(scene, theta: float, opts, threads=None) -> dict:
     if opts.coupling:
         try:
             fp = fixed_point(sc, opts.cells, lambda profile: evaluate(sc, opts, profile, threads), opts.max_iterations,
-                             opts.tolerance, opts.relaxation)
+                             opts.tolerance, opts.relaxation,
+                             sc.grain["diameter"] if opts.solid_fraction else None)
         except (ensemble.NoSaltation, c.NoBalance) as exc:
             out.update(Q_star=0.0, reason=f"coupled: {exc}", seconds=time.perf_counter() - t0)
             return out

@@ -13,10 +13,10 @@ SCENE = load_case(CASES / "transport_run4")
 
 
 def _samples():
-    """Synthetic force rows: heights between 1 and 4 D, forces 1e-5 N over 1e-3 s each."""
+    """Synthetic rows (y, force x time, time): heights between 1 and 4 D, forces 1e-5 N over 1e-3 s each."""
     d = SCENE.grain["diameter"]
     y = np.linspace(1.0, 4.0, 200) * d
-    return [(y, np.full(y.size, 1e-5 * 1e-3))]
+    return [(y, np.full(y.size, 1e-5 * 1e-3), np.full(y.size, 1e-3))]
 
 
 def test_force_density_integrates_to_moving_grains_times_mean_force():
@@ -111,3 +111,40 @@ def test_more_grain_stress_than_the_bed_stress_has_no_coupled_flow():
     from lagrangian_model.transport.closures import NoBalance
     with pytest.raises(NoBalance, match="more moving grains than the flow can carry"):
         coupling.fixed_point(SCENE, 40, evaluate, 20, 1e-6, 0.7)
+
+
+def test_solid_fraction_holds_the_moving_grains_volume_spread_over_each_sphere():
+    # rows of one grain between 1 and 4 D, 1e-3 s each over 2 s: n_m V x (0.2 s / 2 s) of grain volume
+    # per m^2 in the column, none of it below 0.5 D (the lowest centre less the radius)
+    column = coupling.scene_column(SCENE, 60)
+    grid, d = column.grid, SCENE.grain["diameter"]
+    y = np.linspace(1.0, 4.0, 200) * d
+    samples = [(y, np.zeros(y.size), np.full(y.size, 1e-3))]
+    n_m = 3.0e4
+    phi = coupling.solid_fraction(grid, samples, 2.0, n_m, d)
+    volume = np.pi * d**3 / 6.0
+    assert np.sum(phi * grid.widths) == pytest.approx(n_m * volume * 0.2 / 2.0, rel=1e-9)
+    assert np.all(phi[grid.faces[1:] <= 0.5 * d - 1e-12] == 0.0) and np.all(phi[grid.faces[:-1] >= 4.5 * d] == 0.0)
+    # one grain at 2 D for all the time: its volume, and in the cells (thinner than 2 D / 3 there,
+    # where a whole grain over the width would exceed it) at most the sphere's largest slice
+    one = coupling.solid_fraction(grid, [(np.array([2.0 * d]), np.zeros(1), np.array([1.0]))], 1.0, 1.0, d)
+    assert np.sum(one * grid.widths) == pytest.approx(volume, rel=1e-9)
+    cell = np.searchsorted(grid.faces, 2.0 * d) - 1
+    assert grid.widths[cell] < 2.0 * d / 3.0 and one.max() <= np.pi * (d / 2) ** 2 * (1 + 1e-12)
+
+
+def test_too_many_moving_grains_for_their_layer_is_no_balance():
+    column = coupling.scene_column(SCENE, 60)
+    d = SCENE.grain["diameter"]
+    y = np.full(10, 1.0 * d)
+    with pytest.raises(coupling.NoBalance, match="volume fraction"):
+        coupling.solid_fraction(column.grid, [(y, np.zeros(10), np.full(10, 0.1))], 1.0, 1e7, d)
+
+
+def test_solid_fraction_in_the_column_changes_the_coupled_flow():
+    fp0 = coupling.fixed_point(SCENE, 40, _synthetic_evaluate(0.5), 20, 1e-6, 0.7)
+    fp1 = coupling.fixed_point(SCENE, 40, _synthetic_evaluate(0.5), 20, 1e-6, 0.7,
+                               grain_diameter_m=SCENE.grain["diameter"])
+    assert fp1.converged and fp1.iterates[-1].solid_fraction.max() > 0.0
+    assert fp0.iterates[-1].solid_fraction is None and "solid_fraction" not in fp0.iterates[-1].as_dict()
+    assert np.max(np.abs(fp1.iterates[-1].u_m_s - fp0.iterates[-1].u_m_s)) > 1e-4 * np.max(fp0.iterates[-1].u_m_s)
