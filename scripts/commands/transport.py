@@ -18,7 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from lagrangian_model.compiled_sequences import available_cores
-from lagrangian_model.errors import InputError, SaltationError
+from lagrangian_model.errors import InputError, RunError, SaltationError
 
 from lagrangian_model.transport.curve import REFERENCE_LAWS, transport_curve
 from lagrangian_model.transport.options import transport_options
@@ -96,6 +96,7 @@ def dask_points(workers: int | None, scheduler: str | None):
     raised again naming its Shields number."""
     def run_points(scene, thetas, opts, progress):
         from dask.distributed import as_completed
+        from distributed.scheduler import KilledWorker
 
         local = None if scheduler else min(workers or available_cores(), len(thetas))
         with dask_client(local, scheduler) as (client, _):
@@ -107,6 +108,8 @@ def dask_points(workers: int | None, scheduler: str | None):
                     i = futures[future]
                     try:
                         points[i] = future.result()
+                    except KilledWorker:
+                        raise RunError(f"theta {thetas[i]:.4g}: the Dask workers running it died (out of memory?)") from None
                     except InputError as exc:
                         raise InputError(exc.field, f"theta {thetas[i]:.4g}: {str(exc)[len(exc.field) + 2:]}") from None
                     except SaltationError as exc:

@@ -95,3 +95,10 @@ def test_bad_parallel_options_are_refused(tmp_path, capsys, argv, key):
     case = _case(tmp_path, "ustar = [0.06]\ncoupling = false\n")
     code, out, err = run_cli(capsys, "transport", case, "--quiet", *argv)
     assert code == 2 and key in err and out == ""
+
+
+def test_a_point_failing_on_a_dask_worker_names_its_shields_number(tmp_path, capsys):
+    case = _case(tmp_path, "ustar = [0.09]\nhops = 8\ngrains = 4\nsampled_grains = 2\nmax_iterations = 1\n")
+    code, out, err = run_cli(capsys, "transport", case, "--quiet", "--workers", "1")
+    assert code == 3 and out == "", err
+    assert "theta 0.2" in err and "not converged after 1 iterations" in err
