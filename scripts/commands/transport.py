@@ -7,18 +7,29 @@ plots: ``q_star.png`` (Q* against theta, log axes, beside every law), ``moving_g
 (n_m and <u_p> against the excess Shields number) and, coupled, ``profiles.png`` (coupled
 against clear-water U(y); beside it tau_f and tau_p over the depth), the directory
 appearing only when complete. Exit 3 when the coupling does not converge.
+
+``--workers N`` (a local Dask cluster of N processes) or ``--scheduler tcp://host:port`` (a
+running Dask scheduler; ``scripts.sweep.cluster``) computes the Shields numbers' points in
+parallel, one task each (single-threaded): each point's ensembles and fixed point are
+independent of the others', every ensemble is seeded, so the numbers are those of a serial run.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
+from lagrangian_model.compiled_sequences import available_cores
+from lagrangian_model.errors import InputError, RunError, SaltationError
+
 from lagrangian_model.transport.curve import REFERENCE_LAWS, transport_curve
-from lagrangian_model.transport.laws import LAWS
 from lagrangian_model.transport.options import transport_options
 from scripts.output import atomic_directory, check_output_dir, provenance, write_json
 from scripts.progress import Progress
 from scripts.scene_options import load_scene, require_step
 from scripts.tables import format_table
+from scripts.sweep.cluster import check_scheduler_address, dask_client
+from scripts.workflow.transport_figures import write_plots
+
+MAX_WORKERS = 1024
 
 HELP = "bed-load transport rate Q*(theta) of the saltating ensemble, clear water and coupled, against published laws"
 
@@ -27,6 +38,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("case", type=Path, help="case directory or case.toml with a [transport] table")
     parser.add_argument("--no-coupling", action="store_true", help="clear water only (overrides transport.coupling)")
     parser.add_argument("--threads", type=int, default=None, help="threads of each ensemble (default: the cores)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None,
+                       help="points in parallel on a local Dask cluster of this many worker processes")
+    where.add_argument("--scheduler", default=None,
+                       help="points in parallel on a running Dask scheduler (tcp://host:port)")
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
     parser.add_argument("--out", type=Path, default=None, help="write summary, provenance and plots here")
 
@@ -41,90 +57,69 @@ def run(args) -> dict:
     if args.threads is not None:
         from lagrangian_model.compiled_sequences import check_run_size
         check_run_size(1, 1, args.threads)
+    parallel = args.workers is not None or args.scheduler is not None
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise InputError("--workers", f"must be in [1, {MAX_WORKERS}], got {args.workers}")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
+    if parallel and args.threads is not None:
+        raise InputError("--threads", "each Dask task runs its point on one thread: give --threads or "
+                                      "--workers/--scheduler, not both")
     if args.out is not None:
         check_output_dir(args.out)
     opts = transport_options(scene)
     bar = Progress(opts.points if opts.ustar is None else len(opts.ustar), "points", quiet=args.quiet)
-    result = transport_curve(scene, args.threads, progress=lambda done, total: bar.update(done))
+    run_points = dask_points(args.workers, args.scheduler) if parallel else None
+    result = transport_curve(scene, args.threads, progress=lambda done, total: bar.update(done),
+                             run_points=run_points)
     if args.out is not None:
         with atomic_directory(args.out) as tmp:
             result["files"] = ["summary.json", "provenance.json", *write_plots(tmp, result)]
             write_json(tmp / "summary.json", result)
             write_json(tmp / "provenance.json", provenance(Path(scene.source) if scene.source else None,
-                                                           scene.run["seed"], {"threads": args.threads}))
+                                                           scene.run["seed"], {"threads": args.threads, "workers": args.workers,
+                                                                                "scheduler": args.scheduler}))
         result["out"] = str(args.out)
     return result
 
 
-def write_plots(out: Path, r: dict) -> list[str]:
-    """The four plots of the module docstring into ``out``; their names."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
+def _point_on_worker(scene, theta, opts):
+    """One point on a Dask worker, single-threaded."""
+    from lagrangian_model.transport.point import transport_point
 
-    pts = r["points"]
-    moving = [p for p in pts if "clear_water" in p]
-    names = []
+    return transport_point(scene, theta, opts, threads=1)
 
-    def save(fig, name):
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        names.append(name)
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    theta_c = pts[0]["shields_critical"]
-    grid = np.geomspace(theta_c * 1.01, max(p["shields"] for p in pts) * 1.2, 120)
-    for i, (name, law) in enumerate(LAWS.items()):
-        ax.plot(grid, [law(t, theta_c) or np.nan for t in grid], lw=1, color=f"C{i % 10}", label=law.source)
-    ax.errorbar([p["shields"] for p in moving], [p["clear_water"]["Q_star"]["value"] for p in moving],
-                yerr=[p["clear_water"]["Q_star"]["se"] for p in moving], fmt="ks", mfc="none", label="model, clear water")
-    coupled = [p for p in moving if p.get("coupled")]
-    if coupled:
-        ax.errorbar([p["shields"] for p in coupled], [p["coupled"]["Q_star"]["value"] for p in coupled],
-                    yerr=[p["coupled"]["Q_star"]["se"] for p in coupled], fmt="ko", label="model, coupled")
-    ax.set(xscale="log", yscale="log", xlabel="Shields number theta", ylabel="Q*",
-           title=f"D = {r['grain']['diameter_m'] * 1e3:.3g} mm, {r['closure']} closure")
-    ax.legend(fontsize=6)
-    save(fig, "q_star.png")
+def dask_points(workers: int | None, scheduler: str | None):
+    """A ``run_points`` for ``transport_curve``: every point a Dask task, on a local cluster of
+    ``workers`` processes (at most one per point) or on ``scheduler``; a point's error is
+    raised again naming its Shields number."""
+    def run_points(scene, thetas, opts, progress):
+        from dask.distributed import as_completed
+        from distributed.scheduler import KilledWorker
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
-    for key, fmt, label in (("clear_water", "s", "clear water"), ("coupled", "o", "coupled")):
-        sel = [p for p in moving if p.get(key)]
-        if not sel:
-            continue
-        x = [p["excess_shields"] for p in sel]
-        a1.errorbar(x, [p[key]["n_m"]["value"] for p in sel], yerr=[p[key]["n_m"]["se"] for p in sel], fmt=fmt,
-                    label=label)
-        a2.errorbar(x, [p[key]["u_p_m_s"]["value"] for p in sel], yerr=[p[key]["u_p_m_s"]["se"] for p in sel],
-                    fmt=fmt, label=label)
-    a1.set(xlabel="theta - theta_c", ylabel="n_m (grains per m^2)")
-    a2.set(xlabel="theta - theta_c", ylabel="<u_p> (m/s), rests counted")
-    a1.legend(fontsize=7)
-    save(fig, "moving_grains.png")
-
-    coupled = [p for p in moving if "coupling" in p]
-    if coupled:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4.2))
-        for j, p in enumerate(coupled):
-            its = p["coupling"]["iterates"]
-            d = r["grain"]["diameter_m"]
-            for k, it in enumerate(its):
-                last = k == len(its) - 1
-                if k == 0 or last:
-                    a1.plot(it["u_m_s"], np.array(it["y_m"]) / d, color=f"C{j}", ls="-" if last else "--",
-                            label=f"theta {p['shields']:.3g} {'coupled' if last else 'clear water'}")
-            faces = np.array(p["coupling"]["faces_m"]) / d
-            tau = its[-1]["fluid_stress_Pa"][0] + its[-1]["grain_stress_Pa"][0]
-            a2.plot(np.array(its[-1]["fluid_stress_Pa"]) / tau, faces, color=f"C{j}", label=f"tau_f, theta {p['shields']:.3g}")
-            a2.plot(np.array(its[-1]["grain_stress_Pa"]) / tau, faces, color=f"C{j}", ls=":", label="tau_p")
-        a1.set(yscale="log", xlabel="U (m/s)", ylabel="y / D", title="flow the grains ran in")
-        a2.set(yscale="log", xlabel="stress / tau(0)", ylabel="y / D", title="fluid and grain stress (last iterate)")
-        a1.legend(fontsize=6)
-        a2.legend(fontsize=6)
-        save(fig, "profiles.png")
-    return names
+        local = None if scheduler else min(workers or available_cores(), len(thetas))
+        with dask_client(local, scheduler) as (client, _):
+            futures = {client.submit(_point_on_worker, scene, theta, opts, pure=False): i
+                       for i, theta in enumerate(thetas)}
+            points = [None] * len(thetas)
+            try:
+                for done, future in enumerate(as_completed(futures), start=1):
+                    i = futures[future]
+                    try:
+                        points[i] = future.result()
+                    except KilledWorker:
+                        raise RunError(f"theta {thetas[i]:.4g}: the Dask workers running it died (out of memory?)") from None
+                    except InputError as exc:
+                        raise InputError(exc.field, f"theta {thetas[i]:.4g}: {str(exc)[len(exc.field) + 2:]}") from None
+                    except SaltationError as exc:
+                        raise type(exc)(f"theta {thetas[i]:.4g}: {exc}") from None
+                    if progress is not None:
+                        progress(done, len(thetas))
+            finally:
+                client.cancel([f for f in futures if not f.done()])
+        return points
+    return run_points
 
 
 def _fmt(x, spec=".3g"):
