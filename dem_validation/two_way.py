@@ -36,7 +36,8 @@ the bed, the rho g h S that flume laws such as Meyer-Peter & Mueller's are fitte
 ``shields_fluid_max`` with X = max_z tau_f (the definition of YADE's bedload example); and
 the momentum balance of the whole box: driving = d(momentum)/dt + the fluid's stress on the fixed
 bottom (tau_f at the bottom face plus the drag on the fixed grains) + the contact force the mobile
-grains put on the fixed grains (LIGGGHTS ``fix freeze``), per unit bed area.
+grains put on the fixed grains (LIGGGHTS ``fix freeze``), per unit bed area; and the wall time of
+the transport (``timing_s``): in LIGGGHTS (its runs and the transfers) and in the coupling (the rest).
 """
 from __future__ import annotations
 
@@ -112,23 +113,23 @@ class Coupling:
         self.lift = fluid_forcing.lift_factor(bed.lift_coefficient, bed.fluid_density, bed.diameter)
 
     def forcing(self, x, v, u) -> tuple[ColumnForcing, np.ndarray, np.ndarray]:
-        """(the column's forcing, each grain's K in kg/s, the slab weights) for grains at ``x``
+        """(the column's forcing, each grain's K in kg/s, the slab shares) for grains at ``x``
         with velocities ``v`` (ID order) in the fluid velocity ``u`` (per cell)."""
         v = np.where(self.mobile[:, None], v, 0.0)
-        w = slab_average.slab_weights(x[:, 2], self.bed.diameter, self.grid.faces)
+        w = slab_average.SlabShares(x[:, 2], self.bed.diameter, self.grid.faces)
         widths = self.grid.widths
-        phi = slab_average.solid_fraction(w, self.bed.grain_volume, self.area, widths)
+        phi = w.solid_fraction(self.bed.grain_volume, self.area, widths)
         slip = v.copy()
-        slip[:, 0] -= slab_average.at_grains(w, u)
-        k = self.drag.coefficient(np.linalg.norm(slip, axis=1), slab_average.at_grains(w, phi))
-        beta = slab_average.drag_coefficient(w, k, self.area, widths)
-        u_p = slab_average.weighted_mean(w, v[:, 0], k)
+        slip[:, 0] -= w.at_grains(u)
+        k = self.drag.coefficient(np.linalg.norm(slip, axis=1), w.at_grains(phi))
+        beta = w.drag_coefficient(k, self.area, widths)
+        u_p = w.weighted_mean(v[:, 0], k)
         return ColumnForcing(phi, beta, u_p, np.zeros_like(phi)), k, w
 
     def values(self, state, x, k, w) -> np.ndarray:
         """The per-atom fluid values for LIGGGHTS: u_f over the grain's cells, K, and U at z +- D/2 for lift."""
         out = np.zeros((len(x), len(fluid_forcing.COLUMNS)))
-        out[:, fluid_forcing.UX] = slab_average.at_grains(w, state.u)
+        out[:, fluid_forcing.UX] = w.at_grains(state.u)
         out[:, fluid_forcing.K] = k
         if self.lift:
             r = 0.5 * self.bed.diameter
@@ -155,8 +156,8 @@ def run(cfg, bed, workdir: Path) -> dict:
         x = lmp.gather("x")
         probe = ColumnGrid.uniform(0.0, float(x[:, 2].max()) + d, max(2, int(math.ceil((x[:, 2].max() + d)
                                                                                          / (bed.cell_size * d)))))
-        z_s0 = bed_surface(probe.faces, slab_average.solid_fraction(
-            slab_average.slab_weights(x[:, 2], d, probe.faces), bed.grain_volume, area, probe.widths))
+        z_s0 = bed_surface(probe.faces, slab_average.SlabShares(x[:, 2], d, probe.faces).solid_fraction(
+            bed.grain_volume, area, probe.widths))
         surface = z_s0 + bed.depth
         grid = ColumnGrid.uniform(0.0, surface, max(2, int(math.ceil(surface / (bed.cell_size * d)))))
         rho, s = bed.fluid_density, bed.density_ratio
@@ -180,6 +181,7 @@ def run(cfg, bed, workdir: Path) -> dict:
         samples = 0
         q_scale = math.sqrt((s - 1.0) * g * d**3)
         weight_along = bed.density * g * math.sin(bed.slope)
+        dem_time, t_loop = 0.0, time.perf_counter()
         for n in range(intervals):
             forcing, k, w = coupling.forcing(x, v, state.u)
             check_coupling(k[coupling.mobile], mass, interval)
@@ -187,23 +189,26 @@ def run(cfg, bed, workdir: Path) -> dict:
             old = state
             state = column.advance(state, forcing, interval)
             values = coupling.values(state, x, k, w)
+            t_dem = time.perf_counter()
             _, _, x_new, v_new, bottom_fx = lmp.batch([
                 ("scatter_fix", (fluid_forcing.FLUID_FIX, len(fluid_forcing.COLUMNS), values)),
                 ("run", (every,)), ("gather", ("x",)), ("gather", ("v",)), ("extract_variable", ("bottom_fx",))])
+            dem_time += time.perf_counter() - t_dem
             t = (n + 1) * interval
             q = float(bed.grain_volume * v_new[coupling.mobile, 0].sum() / area)
             series["t"].append(t)
             series["q_star"].append(q / q_scale)
             if t > bed.average_from + 0.5 * interval:
-                wm = w[coupling.mobile]
-                phi_m = slab_average.solid_fraction(wm, bed.grain_volume, area, grid.widths)
-                drag_m = (k[coupling.mobile, None] * wm * (state.u[None, :] - v[coupling.mobile, 0, None])).sum(axis=0)
+                wm = w.subset(coupling.mobile)
+                phi_m = wm.solid_fraction(bed.grain_volume, area, grid.widths)
+                km = k[coupling.mobile]
+                drag_m = wm.band_sum(km[:, None] * wm.weights * (state.u[wm.cells] - v[coupling.mobile, 0, None]))
                 per_cell = drag_m / area + phi_m * weight_along * grid.widths   # Pa per cell
                 tau_p = np.concatenate([np.cumsum(per_cell[::-1])[::-1], [0.0]])
                 fixed_drag = float((k[~coupling.mobile] * values[~coupling.mobile, fluid_forcing.UX]).sum())
                 sums["phi"] += forcing.solid_fraction
                 sums["phi_mobile"] += phi_m
-                sums["u_p"] += slab_average.weighted_mean(wm, v[coupling.mobile, 0], np.ones(n_mobile))
+                sums["u_p"] += wm.weighted_mean(v[coupling.mobile, 0], np.ones(n_mobile))
                 sums["u_f"] += state.u
                 sums["tau_f"] += state.fluid_stress
                 sums["tau_p"] += tau_p
@@ -217,6 +222,7 @@ def run(cfg, bed, workdir: Path) -> dict:
                                      + mass * float((v_new[coupling.mobile, 0] - v[coupling.mobile, 0]).sum()) / area)
                 samples += 1
             x, v = x_new, v_new
+        loop_time = time.perf_counter() - t_loop
         lost = int(lmp.natoms)
     wall = time.perf_counter() - t0
     if lost != len(types):
@@ -238,6 +244,7 @@ def run(cfg, bed, workdir: Path) -> dict:
         "grains": {"mobile": n_mobile, "fixed": int(len(types) - n_mobile), "lost": len(types) - lost},
         "box_m": [length, width, surface], "bed_surface_m": z_s, "bed_surface_start_m": z_s0,
         "series": series, "window_s": window, "wall_time_s": wall,
+        "timing_s": {"transport": loop_time, "liggghts": dem_time, "coupling": loop_time - dem_time},
         "q_star": {"mean": q_mean, "error": q_err, "blocks": BLOCKS},
         "shields": (tau_f_s + tau_p_s) / shields_scale, "shields_fluid": tau_f_s / shields_scale,
         "shields_depth": tau_depth / shields_scale,

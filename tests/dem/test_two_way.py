@@ -66,7 +66,7 @@ def _settling(cfg, bed, workdir, seconds: float):
             values = coupling.values(state, x, k, w)
             _, _, x, v = lmp.batch([("scatter_fix", (fluid_forcing.FLUID_FIX, len(fluid_forcing.COLUMNS), values)),
                                     ("run", (every,)), ("gather", ("x",)), ("gather", ("v",))])
-        phi = slab_average.at_grains(w, forcing.solid_fraction)
+        phi = w.at_grains(forcing.solid_fraction)
     return float(v[1, 2]), float(k[1]), float(phi[1]), float(np.abs(state.u).max())
 
 
@@ -210,7 +210,7 @@ def test_lift_values_only_where_the_case_names_lift(ci_case, lift):
     coupling = two_way.Coupling(bed, types, grid, 16.0 * d * d)
     forcing, k, w = coupling.forcing(x, np.zeros((2, 3)), state.u)
     values = coupling.values(state, x, k, w)
-    np.testing.assert_allclose(values[:, fluid_forcing.UX], w @ state.u, rtol=1e-15)
+    np.testing.assert_allclose(values[:, fluid_forcing.UX], w.dense() @ state.u, rtol=1e-15)
     assert 0.0 < values[1, fluid_forcing.UX] < state.velocity_at(4.8 * d)
     if lift:
         np.testing.assert_allclose(values[:, fluid_forcing.U_TOP], state.velocity_at(x[:, 2] + 0.5 * d), rtol=1e-15)
