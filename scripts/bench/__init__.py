@@ -27,6 +27,7 @@ BENCHMARKS = {
     "effects": "effects",
     "basset": "basset",
     "transport": "transport",
+    "dem-transport": "dem_transport",
 }
 
 # the benchmarks' own options: flag -> (type, help); bool: a switch. Defaults are each benchmark's.
