@@ -86,7 +86,12 @@ def render(r: dict) -> str:
     steps = [(s["name"], "reused" if s["cached"] else ("ran" if s["entry"] else "ran, nothing to store"),
               f"{s['seconds']:.2f}", s["detail"]) for s in r["steps"]]
     lines += [format_table(("step", "result", "seconds", "detail"), steps), ""]
-    lines += [f"U*/U*c = {r['transport']['ustar_ratio']:.3f}", ""]
+    if "dem_transport" in r:   # a mobile bed: its Shields number is its momentum balance's, the log law is unused
+        bed = r["dem_transport"]
+        lines += [f"mobile bed: Shields number {bed['shields_depth']:.3f} (fluid weight above the bed surface, "
+                  f"rho g h S), {bed['shields']:.3f} (fluid + grain stress at it); the log law's U*/U*c is not used", ""]
+    else:
+        lines += [f"U*/U*c = {r['transport']['ustar_ratio']:.3f}", ""]
     for name in r["steps_run"]:   # each step's statistics tables, as it declares them
         for table, title in REGISTRY[name].report_tables:
             if not r.get(table):
