@@ -36,8 +36,10 @@ the bed, the rho g h S that flume laws such as Meyer-Peter & Mueller's are fitte
 ``shields_fluid_max`` with X = max_z tau_f (the definition of YADE's bedload example); and
 the momentum balance of the whole box: driving = d(momentum)/dt + the fluid's stress on the fixed
 bottom (tau_f at the bottom face plus the drag on the fixed grains) + the contact force the mobile
-grains put on the fixed grains (LIGGGHTS ``fix freeze``), per unit bed area; and the wall time of
-the transport (``timing_s``): in LIGGGHTS (its runs and the transfers) and in the coupling (the rest).
+grains put on the fixed grains (LIGGGHTS ``fix freeze``), per unit bed area; the hops of the mobile grains over
+the window (``bed_hops``: length, height, duration and speed over U* = sqrt(rho g h S / rho), the
+friction velocity of ``shields_depth``); the grains at the end (``final_grains``); and the wall time
+of the transport (``timing_s``): in LIGGGHTS (its runs and the transfers) and in the coupling (the rest).
 """
 from __future__ import annotations
 
@@ -50,7 +52,7 @@ import numpy as np
 from lagrangian_model.errors import RunError
 from lagrangian_model.fluid_column import ColumnForcing, ColumnGrid, FluidColumn
 
-from . import fluid_forcing, mobile_bed, slab_average
+from . import bed_hops, fluid_forcing, mobile_bed, saltation, slab_average
 from .config import saltation_design_speed
 
 MAX_COUPLING = 0.1       # coupling interval times the largest K/m
@@ -91,15 +93,16 @@ def bed_surface(faces, phi) -> float:
     return float(np.interp(SURFACE_PHI, [phi[k + 1], phi[k]], [centres[k + 1], centres[k]]))
 
 
-def block_mean(series, blocks: int = BLOCKS) -> tuple[float, float]:
-    """(mean, standard error) of a correlated series from the scatter of ``blocks`` block means."""
+def block_mean(series, blocks: int = BLOCKS) -> tuple[float, float, list]:
+    """(mean, standard error, the block means) of a correlated series from the scatter of
+    ``blocks`` block means."""
     series = np.asarray(series, dtype=float)
     n = series.size // blocks
     if n < 1:
         raise RunError(f"the steady window holds {series.size} samples, fewer than {blocks} blocks: "
                        "raise dem.bed.duration or lower dem.bed.average_from")
     means = series[: n * blocks].reshape(blocks, n).mean(axis=1)
-    return float(series.mean()), float(means.std(ddof=1) / math.sqrt(blocks))
+    return float(series.mean()), float(means.std(ddof=1) / math.sqrt(blocks)), means.tolist()
 
 
 class Coupling:
@@ -181,6 +184,7 @@ def run(cfg, bed, workdir: Path) -> dict:
         samples = 0
         q_scale = math.sqrt((s - 1.0) * g * d**3)
         weight_along = bed.density * g * math.sin(bed.slope)
+        tracker = bed_hops.HopTracker(coupling.mobile, d, length, width, interval)
         dem_time, t_loop = 0.0, time.perf_counter()
         for n in range(intervals):
             forcing, k, w = coupling.forcing(x, v, state.u)
@@ -221,6 +225,7 @@ def run(cfg, bed, workdir: Path) -> dict:
                                             * grid.widths).sum())
                                      + mass * float((v_new[coupling.mobile, 0] - v[coupling.mobile, 0]).sum()) / area)
                 samples += 1
+                tracker.sample(n, x_new)
             x, v = x_new, v_new
         loop_time = time.perf_counter() - t_loop
         lost = int(lmp.natoms)
@@ -231,7 +236,7 @@ def run(cfg, bed, workdir: Path) -> dict:
     mean = {name: value / samples for name, value in sums.items()}
     window = samples * interval
     steady = np.asarray(series["q_star"])[-samples:]
-    q_mean, q_err = block_mean(steady)
+    q_mean, q_err, q_blocks = block_mean(steady)
     z_s = bed_surface(grid.faces, mean["phi"])
     tau_f_s = float(np.interp(z_s, grid.faces, mean["tau_f"]))
     tau_p_s = float(np.interp(z_s, grid.faces, mean["tau_p"]))
@@ -239,13 +244,16 @@ def run(cfg, bed, workdir: Path) -> dict:
     fluid_above = np.concatenate([np.cumsum(((1.0 - mean["phi"]) * grid.widths)[::-1])[::-1], [0.0]])
     tau_depth = rho * g * math.sin(bed.slope) * float(np.interp(z_s, grid.faces, fluid_above))
     rate = mean["momentum"] / interval     # Pa: d(momentum per area)/dt, mean over the window
+    ustar = math.sqrt(tau_depth / rho)
+    hops = saltation.statistics(saltation.SaltationRun(tracker.hops(z_s), z_s, dt, intervals * every, wall,
+                                                       str(workdir)), d, ustar)
     return {
-        "dt_s": dt, "coupling_steps": every, "coupling_interval_s": interval, "steps": intervals * every,
+        "diameter_m": d, "dt_s": dt, "coupling_steps": every, "coupling_interval_s": interval, "steps": intervals * every,
         "grains": {"mobile": n_mobile, "fixed": int(len(types) - n_mobile), "lost": len(types) - lost},
         "box_m": [length, width, surface], "bed_surface_m": z_s, "bed_surface_start_m": z_s0,
         "series": series, "window_s": window, "wall_time_s": wall,
         "timing_s": {"transport": loop_time, "liggghts": dem_time, "coupling": loop_time - dem_time},
-        "q_star": {"mean": q_mean, "error": q_err, "blocks": BLOCKS},
+        "q_star": {"mean": q_mean, "error": q_err, "blocks": BLOCKS, "block_means": q_blocks},
         "shields": (tau_f_s + tau_p_s) / shields_scale, "shields_fluid": tau_f_s / shields_scale,
         "shields_depth": tau_depth / shields_scale,
         "shields_fluid_max": float(mean["tau_f"].max()) / shields_scale,
@@ -253,6 +261,8 @@ def run(cfg, bed, workdir: Path) -> dict:
                      "phi": mean["phi"].tolist(), "phi_mobile": mean["phi_mobile"].tolist(),
                      "u_p_m_s": mean["u_p"].tolist(), "u_f_m_s": mean["u_f"].tolist(),
                      "tau_f_pa": mean["tau_f"].tolist(), "tau_p_pa": mean["tau_p"].tolist()},
+        "hops": {**hops, "ustar_m_s": ustar, "flights": len(tracker.flights)},
+        "final_grains": {"x_m": x.tolist(), "v_m_s": v.tolist(), "type": types.tolist(), "radius_m": 0.5 * d},
         "balance_pa": {"driving": mean["drive"], "momentum_rate": rate, "tau_f_bottom": mean["tau_f_bottom"],
                        "tau_p_bottom": mean["tau_p_bottom"],
                        "residual": mean["drive"] - rate - mean["tau_f_bottom"] - mean["tau_p_bottom"]},

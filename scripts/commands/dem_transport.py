@@ -1,5 +1,6 @@
 """``saltation dem-transport CASE``: two-way coupled bedload of a mobile DEM bed (LIGGGHTS) under a
-1-D fluid column, its transport rate Q* and Shields number, with bedload laws beside them."""
+1-D fluid column, its transport rate Q* and Shields number, with bedload laws beside them; the
+grains' VTK, the column's VTK and the plots of the ``dem_transport`` step go into its run directory."""
 from __future__ import annotations
 
 import tempfile
@@ -34,6 +35,7 @@ def bedload_laws(shields: float) -> dict:
 def run(args) -> dict:
     from dem_validation import two_way
     from dem_validation.config import REPO_ROOT, load_bedload_case
+    from scripts.workflow.dem_transport_step import write_outputs
 
     case_dir = Path(args.case or REPO_ROOT / "cases" / "dem_bedload_6mm")
     changes = {key: getattr(args, flag.lstrip("-").replace("-", "_")) for flag, key in OPTIONS.items()}
@@ -42,9 +44,14 @@ def run(args) -> dict:
     workdir = Path(tempfile.mkdtemp(prefix=f"saltation-dem-transport-{case_dir.name}-seed{bed.seed}-"))
     result = two_way.run(cfg, bed, workdir)
     result.update({"case": str(case_dir), "run_dir": str(workdir), "seed": bed.seed, "slope_rad": bed.slope,
-                   "diameter_m": bed.diameter, "laws_at_shields_depth": bedload_laws(result["shields_depth"]),
+                   "laws_at_shields_depth": bedload_laws(result["shields_depth"]),
                    "laws_at_shields": bedload_laws(result["shields"])})
+    result["files"] = [name for name, _ in write_outputs(workdir, result, f"{case_dir.name}, seed {bed.seed}")]
     return result
+
+
+def _mean(stat: dict) -> str:
+    return "-" if stat["mean"] is None else f"{stat['mean']:.3g} +- {stat['se']:.2g}"
 
 
 def render(result: dict) -> str:
@@ -61,5 +68,7 @@ def render(result: dict) -> str:
              f"Wong & Parker Q* = {laws['wong_parker']:.4g}",
              f"momentum balance (Pa): driving {b['driving']:.4g} = d/dt {b['momentum_rate']:.3g} + tau_f(bottom) "
              f"{b['tau_f_bottom']:.4g} + tau_p(bottom) {b['tau_p_bottom']:.4g}; residual {b['residual']:.2g}",
-             f"run directory: {result['run_dir']}"]
+             f"hops: {result['hops']['hops']}, length {_mean(result['hops']['length_D'])} D, height "
+             f"{_mean(result['hops']['height_D'])} D, speed {_mean(result['hops']['velocity_ustar'])} U*",
+             f"run directory (logs, {', '.join(result['files'])}): {result['run_dir']}"]
     return "\n".join(lines)
