@@ -1,8 +1,9 @@
 """Hops of the mobile bed's grains (``two_way``), by the rules of the fluid-forced DEM saltation's
 hop extraction (``saltation``), SI.
 
-A grain is in contact at a sample when another grain's centre (mobile or fixed, across the
-periodic x and y) is closer than D. A hop is a flight between two contact periods: take-off at
+A grain is in contact at a sample when it touches another grain (mobile or fixed, across the
+periodic x and y: centres closer than D), as LIGGGHTS's ``compute contact/atom`` counts it
+(:data:`CONTACT_COMMANDS`; :func:`touching` is the same test from the positions). A hop is a flight between two contact periods: take-off at
 the last sample in contact, landing at the first sample in contact again; its length is the
 streamwise travel (x unwrapped across the periodic box), its duration the time between those
 samples, its height the peak centre height of the samples in flight above the bed surface
@@ -22,6 +23,28 @@ from scipy.spatial import cKDTree
 from .saltation import DemHop
 
 UNSEEN = -(2**62)   # flight samples of a grain whose take-off came before the first sample
+CONTACT_FIX = "contact_count"
+
+
+def contact_commands(every: int) -> list[str]:
+    """LIGGGHTS commands that keep each grain's number of contacts in the per-atom fix
+    CONTACT_FIX, refreshed every ``every`` steps (give them after a first run: ``fix store/state``
+    of a compute defined before the neighbour lists exist ends LIGGGHTS with a segmentation fault)."""
+    return ["compute contacts all contact/atom", f"fix {CONTACT_FIX} all store/state {int(every)} c_contacts"]
+
+
+def touching(x, diameter: float, length: float, width: float) -> np.ndarray:
+    """Per grain: whether another grain's centre is closer than ``diameter`` (m), for centres
+    ``x`` (n, 3) m in a box periodic in x and y (``length``, ``width`` m)."""
+    period = np.array([length, width])
+    x = np.asarray(x, dtype=float)
+    top = float(x[:, 2].max() - x[:, 2].min()) + 2.0 * diameter
+    wrapped = np.column_stack([np.mod(x[:, :2], period), x[:, 2] - x[:, 2].min()])
+    wrapped[:, :2] = np.where(wrapped[:, :2] >= period, 0.0, wrapped[:, :2])   # mod rounding up to the period
+    pairs = cKDTree(wrapped, boxsize=[*period, 4.0 * top]).query_pairs(diameter, output_type="ndarray")
+    out = np.zeros(len(x), dtype=bool)
+    out[pairs.ravel()] = True
+    return out
 
 
 class HopTracker:
@@ -41,19 +64,9 @@ class HopTracker:
         self.unwrap = np.zeros(n)
         self.flights: list[tuple[int, float, float, float]] = []   # (grain ID, length m, duration s, peak z m)
 
-    def contacts(self, x) -> np.ndarray:
-        """Per tracked grain: whether another grain's centre is closer than D (positions ``x`` (n, 3) m)."""
-        top = float(x[:, 2].max() - x[:, 2].min()) + 2.0 * self.d
-        wrapped = np.column_stack([np.mod(x[:, :2], self.period), x[:, 2] - x[:, 2].min()])
-        wrapped[:, :2] = np.where(wrapped[:, :2] >= self.period, 0.0, wrapped[:, :2])   # mod rounding to the period
-        tree = cKDTree(wrapped, boxsize=[*self.period, 4.0 * top])
-        pairs = tree.query_pairs(self.d, output_type="ndarray")
-        touching = np.zeros(len(x), dtype=bool)
-        touching[pairs.ravel()] = True
-        return touching[self.tracked]
-
-    def sample(self, n: int, x) -> None:
-        """Sample ``n`` (counted in intervals) with the grains at ``x`` (n, 3) m, ID order."""
+    def sample(self, n: int, x, in_contact) -> None:
+        """Sample ``n`` (counted in intervals) with the grains at ``x`` (n, 3) m and whether each
+        touches another (``in_contact``, boolean), ID order."""
         x = np.asarray(x, dtype=float)
         xs, z = x[self.tracked, 0], x[self.tracked, 2]
         if self.x_last is not None:
@@ -61,7 +74,7 @@ class HopTracker:
         first = self.x_last is None
         self.x_last = xs
         xu = xs + self.unwrap
-        now = self.contacts(x)
+        now = np.asarray(in_contact, dtype=bool)[self.tracked]
         flying = ~now
         if first:   # the first sample: a grain in flight took off unseen and makes no hop
             self.samples_in_flight[flying] = UNSEEN

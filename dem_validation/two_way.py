@@ -178,6 +178,8 @@ def run(cfg, bed, workdir: Path) -> dict:
                      + [f"fix bottom_force all ave/time 1 {every} {every} f_fixed_bottom[1]",
                         "variable bottom_fx equal f_bottom_force"])
         lmp.run(0, True)
+        lmp.commands(bed_hops.contact_commands(every))
+        lmp.run(0, True)
         series = {"t": [], "q_star": []}
         sums = {name: 0.0 for name in ("phi", "phi_mobile", "u_p", "u_f", "tau_f", "tau_p", "drive", "tau_f_bottom",
                                        "tau_p_bottom", "momentum")}
@@ -194,9 +196,10 @@ def run(cfg, bed, workdir: Path) -> dict:
             state = column.advance(state, forcing, interval)
             values = coupling.values(state, x, k, w)
             t_dem = time.perf_counter()
-            _, _, x_new, v_new, bottom_fx = lmp.batch([
+            _, _, x_new, v_new, bottom_fx, contacts = lmp.batch([
                 ("scatter_fix", (fluid_forcing.FLUID_FIX, len(fluid_forcing.COLUMNS), values)),
-                ("run", (every,)), ("gather", ("x",)), ("gather", ("v",)), ("extract_variable", ("bottom_fx",))])
+                ("run", (every,)), ("gather", ("x",)), ("gather", ("v",)), ("extract_variable", ("bottom_fx",)),
+                ("gather_fix", (bed_hops.CONTACT_FIX, 0))])
             dem_time += time.perf_counter() - t_dem
             t = (n + 1) * interval
             q = float(bed.grain_volume * v_new[coupling.mobile, 0].sum() / area)
@@ -225,7 +228,7 @@ def run(cfg, bed, workdir: Path) -> dict:
                                             * grid.widths).sum())
                                      + mass * float((v_new[coupling.mobile, 0] - v[coupling.mobile, 0]).sum()) / area)
                 samples += 1
-                tracker.sample(n, x_new)
+                tracker.sample(n, x_new, contacts > 0.0)
             x, v = x_new, v_new
         loop_time = time.perf_counter() - t_loop
         lost = int(lmp.natoms)
