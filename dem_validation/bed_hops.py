@@ -3,8 +3,9 @@ hop extraction (``saltation``), SI.
 
 A grain is in contact at a sample when it touches another grain (mobile or fixed, across the
 periodic x and y: centres closer than D), as LIGGGHTS's ``compute contact/atom`` counts it
-(:data:`CONTACT_COMMANDS`; :func:`touching` is the same test from the positions). A hop is a flight between two contact periods: take-off at
-the last sample in contact, landing at the first sample in contact again; its length is the
+(:func:`contact_commands`; :func:`touching` is the same test from the positions). A hop is a
+flight between two contact periods: take-off at the last sample in contact, landing at the
+first sample in contact again; its length is the
 streamwise travel (x unwrapped across the periodic box), its duration the time between those
 samples, its height the peak centre height of the samples in flight above the bed surface
 minus D/2; a flight of fewer than 2 samples or of no positive height is a rattle, not a hop

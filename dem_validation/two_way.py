@@ -251,7 +251,8 @@ def run(cfg, bed, workdir: Path) -> dict:
     hops = saltation.statistics(saltation.SaltationRun(tracker.hops(z_s), z_s, dt, intervals * every, wall,
                                                        str(workdir)), d, ustar)
     return {
-        "diameter_m": d, "dt_s": dt, "coupling_steps": every, "coupling_interval_s": interval, "steps": intervals * every,
+        "diameter_m": d, "dt_s": dt, "coupling_steps": every, "coupling_interval_s": interval,
+        "steps": intervals * every,
         "grains": {"mobile": n_mobile, "fixed": int(len(types) - n_mobile), "lost": len(types) - lost},
         "box_m": [length, width, surface], "bed_surface_m": z_s, "bed_surface_start_m": z_s0,
         "series": series, "window_s": window, "wall_time_s": wall,

@@ -86,7 +86,7 @@ def render(r: dict) -> str:
     steps = [(s["name"], "reused" if s["cached"] else ("ran" if s["entry"] else "ran, nothing to store"),
               f"{s['seconds']:.2f}", s["detail"]) for s in r["steps"]]
     lines += [format_table(("step", "result", "seconds", "detail"), steps), ""]
-    if "dem_transport" in r:   # a mobile bed: its Shields number is its momentum balance's, the log law is unused
+    if "dem_transport" in r:   # a mobile bed: its Shields number is its momentum balance's, not the log law's
         bed = r["dem_transport"]
         lines += [f"mobile bed: Shields number {bed['shields_depth']:.3f} (fluid weight above the bed surface, "
                   f"rho g h S), {bed['shields']:.3f} (fluid + grain stress at it); the log law's U*/U*c is not used", ""]
