@@ -60,7 +60,7 @@ def render(result: dict) -> str:
     laws = result["laws_at_shields_depth"]
     lines = [f"two-way coupled bed: {result['grains']['mobile']} mobile + {result['grains']['fixed']} fixed grains, "
              f"dt {result['dt_s']:.3g} s, coupling every {result['coupling_steps']} steps, "
-             f"{result['wall_time_s']:.0f} s wall (transport {result['timing_s']['transport']:.0f} s, "
+             f"{result['wall_time_s']:.3g} s wall (transport {result['timing_s']['transport']:.3g} s, "
              f"{result['timing_s']['coupling'] / result['timing_s']['transport']:.0%} of it in the coupling)",
              f"Q* = {q['mean']:.4g} +- {q['error']:.2g} (block-averaged, {q['blocks']} blocks over {result['window_s']:.3g} s)",
              f"Shields: fluid weight above the bed surface (rho g h S) {result['shields_depth']:.4g}; fluid + grain "
