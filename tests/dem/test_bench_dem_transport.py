@@ -10,9 +10,17 @@ import pytest
 from scripts.bench import dem_transport
 from support import CASES, run_cli
 
-pytestmark = pytest.mark.liggghts
+
+def test_a_case_that_is_not_a_mobile_bed_is_refused_before_any_run(capsys, tmp_path, monkeypatch):
+    def fail(*args):
+        raise AssertionError("a run started before the case was checked")
+    monkeypatch.setattr(dem_transport, "coupled", fail)
+    code, out, err = run_cli(capsys, "bench", "dem-transport", "--case", CASES / "dem_impact", "--out", tmp_path / "b")
+    assert code == 2 and out == "" and "run.steps" in err and "not a mobile-bed case" in err
+    assert not (tmp_path / "b").exists()
 
 
+@pytest.mark.liggghts
 def test_a_tiny_bench_runs_and_renders(capsys, tmp_path, monkeypatch):
     monkeypatch.setattr(dem_transport, "DURATION", 0.008)
     monkeypatch.setattr(dem_transport, "INTERVALS", (0.5, 1.0, 40.0))
