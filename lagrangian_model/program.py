@@ -112,7 +112,8 @@ def program_source(effects, profile, offsets, prof_slice, method: str, cache: bo
     for m in modules:
         text.append(f"\n# ---- per-program functions of {m.__name__}\n")
         text.extend("\n" + _compiled_source(f) + "\n" for f in _per_program_functions(m))
-    text.append(f"\nstart = {method}_start\nstep = {method}_step\ndense = {method}_dense\n")
+    text.append(f"\nstart = {method}_start\nstep = {method}_step\ndense = {method}_dense\n"
+                f"dense_one = {method}_dense_one\n")
     return "".join(text)
 
 

@@ -178,14 +178,22 @@ def rhs_source(effects, offsets, prof_slice) -> str:
 _SWITCHES = '''\
 N_KINKS = {n_kinks}
 N_SWITCH = {n_switch}
+N_HEIGHT_SWITCHES = {n_height}
 
+
+@numba.njit(cache=CACHE, inline="always", error_model="numpy")
+def height_switch(k, y, p):
+{height_body}
+
+@numba.njit(cache=CACHE, inline="always", error_model="numpy")
+def effect_switches(t, s, p, g):
+{effect_body}
 
 @numba.njit(cache=CACHE, error_model="numpy")
 def switches(t, s, p, g):
-{body}
-'''
-_KINK_LINE = '''\
-        g[{n} * i + {j}] = s[1]{offset} - yk
+    for k in range(N_HEIGHT_SWITCHES):
+        g[k] = height_switch(k, s[1], p)
+    effect_switches(t, s, p, g)
 '''
 
 
@@ -216,22 +224,29 @@ def switch_imports(effects, profile) -> str:
 
 
 def switch_source(effects, profile, offsets, prof_slice) -> str:
-    """Source of ``switches(t, s, p, g)``: the profile's kinks at every sampled height (centre
-    first), then the effects' own switching functions; ``N_SWITCH`` of them in all."""
+    """Source of the switching functions, ``N_SWITCH`` of them in all: first the profile's kinks
+    at every sampled height (centre first; ``N_HEIGHT_SWITCHES`` of them, each a function of the
+    centre height alone: ``height_switch(k, y, p)``), then the effects' own
+    (``effect_switches(t, s, p, g)`` fills those entries of g); ``switches(t, s, p, g)`` fills
+    all. A root finder on one switching function evaluates only that one."""
     heights = sample_offsets(effects, offsets)
-    body = ""
+    n = len(heights)
+    height_body = "    return 0.0\n"
     if profile.n_kinks:
-        body += f"    pprof = p[{prof_slice[0]}:{prof_slice[1]}]\n    for i in range(N_KINKS):\n" \
-                "        yk = kink(i, pprof)\n"
-        body += "".join(_KINK_LINE.format(n=len(heights), j=j, offset=o) for j, o in enumerate(heights))
-    m = profile.n_kinks * len(heights)
+        height_body = (f"    yk = kink(k // {n}, p[{prof_slice[0]}:{prof_slice[1]}])\n    j = k % {n}\n"
+                       + "".join(f"    if j == {j}:\n        return y{o} - yk\n" for j, o in enumerate(heights[:-1]))
+                       + f"    return y{heights[-1]} - yk\n")
+    m = profile.n_kinks * n
+    n_height = m
+    effect_body = ""
     own = [(i, e) for i, e in enumerate(effects) if e.n_switches]
     if own:
         starts = state_offsets(effects)
-        body += _FLUID.format(prof_lo=prof_slice[0], prof_hi=prof_slice[1]) + "".join(
+        effect_body += _FLUID.format(prof_lo=prof_slice[0], prof_hi=prof_slice[1]) + "".join(
             _VELOCITY_CALL.format(i=i, offset=offsets[i], state=starts[i])
             for i, e in enumerate(effects) if e.velocity_kernel is not None)
         for i, e in own:
-            body += f"    sw{i}(prof, pprof, t, s, uf, vf, dudy, p, {offsets[i]}, g, {m})\n"
+            effect_body += f"    sw{i}(prof, pprof, t, s, uf, vf, dudy, p, {offsets[i]}, g, {m})\n"
             m += e.n_switches
-    return _SWITCHES.format(n_kinks=profile.n_kinks, n_switch=m, body=body or "    return\n")
+    return _SWITCHES.format(n_kinks=profile.n_kinks, n_switch=m, n_height=n_height, height_body=height_body,
+                            effect_body=effect_body or "    return\n")

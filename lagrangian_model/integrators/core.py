@@ -48,7 +48,8 @@ import math
 import numba
 import numpy as np
 
-from ..program_parts import N_STATE, N_SWITCH, dense, per_program, split, start, state_rates, step, switches
+from ..program_parts import (N_HEIGHT_SWITCHES, N_STATE, N_SWITCH, dense, dense_one, effect_switches, height_switch,
+                             per_program, split, start, state_rates, step, switches)
 
 # cfg indices; from ATOL on: the absolute tolerances of the N_STATE components, then their scales
 (RTOL, DT, DT_MIN, T_MAX, Y_CONTACT, H_MAX, ERR_EXPONENT, ADAPTIVE, MAX_STEPS, REC_DT, REC_STEPS,
@@ -147,12 +148,26 @@ def hermite(s, f, s_new, f_new, h, theta, out):
         out[i] = h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
 
 
+@per_program(inline=True)
+def hermite_one(s, f, s_new, f_new, h, theta, i):
+    """Component i of ``hermite`` (the same arithmetic, so the same value)."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    h00 = 2 * t3 - 3 * t2 + 1
+    h10 = t3 - 2 * t2 + theta
+    h01 = -2 * t3 + 3 * t2
+    h11 = t3 - t2
+    return h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
+
+
 @per_program
 def locate(p, t, s, f, work, h, comp, target, tmp, gp, a, ga, b, gb):
     """(theta, evaluations): theta in (a, b] where g(theta) = 0, given g(a) = ga and g(b) = gb of
     opposite signs (Illinois variant of regula falsi), and the number of dense-output
     evaluations it took. g = dense(theta)[comp] - target for a state component comp >= 0;
-    for comp < 0, switching function -1 - comp at the dense state (``gp``: room for them)."""
+    for comp < 0, switching function -1 - comp at the dense state (``gp``: room for them).
+    Only what g needs is evaluated: the one component (``dense_one``), for a switching function
+    of the height alone (``height_switch``) the height; ``tmp`` is scratch."""
     # converged when |g| is 1e-12 of its bracket values (a relative 1e-12 in the located time)
     g_tol = 1e-12 * max(abs(ga), abs(gb))
     side = 0
@@ -164,11 +179,13 @@ def locate(p, t, s, f, work, h, comp, target, tmp, gp, a, ga, b, gb):
         c = b - gb * (b - a) / (gb - ga)
         if not (a < c < b):
             c = 0.5 * (a + b)
-        dense(s, f, work, h, c, tmp)
         if comp >= 0:
-            gc = tmp[comp] - target
+            gc = dense_one(s, f, work, h, c, comp) - target
+        elif -1 - comp < N_HEIGHT_SWITCHES:
+            gc = height_switch(-1 - comp, dense_one(s, f, work, h, c, 1), p)
         else:
-            switches(t + c * h, tmp, p, gp)
+            dense(s, f, work, h, c, tmp)
+            effect_switches(t + c * h, tmp, p, gp)
             gc = gp[-1 - comp]
         if gc * gb > 0:
             b, gb = c, gc

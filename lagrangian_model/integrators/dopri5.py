@@ -67,13 +67,36 @@ def dopri5_step(p, t, s, f, h, work, cfg):
     return error_norm(err, s, y, cfg), 6
 
 
+@per_program(inline=True)
+def dopri5_weights(theta):
+    """The dense output's weights of the stages K_1..K_7 at theta (P times the powers of theta)."""
+    t2 = theta * theta
+    w = (theta, t2, t2 * theta, t2 * t2)
+    return (P[0, 0] * w[0] + P[0, 1] * w[1] + P[0, 2] * w[2] + P[0, 3] * w[3],
+            P[1, 0] * w[0] + P[1, 1] * w[1] + P[1, 2] * w[2] + P[1, 3] * w[3],
+            P[2, 0] * w[0] + P[2, 1] * w[1] + P[2, 2] * w[2] + P[2, 3] * w[3],
+            P[3, 0] * w[0] + P[3, 1] * w[1] + P[3, 2] * w[2] + P[3, 3] * w[3],
+            P[4, 0] * w[0] + P[4, 1] * w[1] + P[4, 2] * w[2] + P[4, 3] * w[3],
+            P[5, 0] * w[0] + P[5, 1] * w[1] + P[5, 2] * w[2] + P[5, 3] * w[3],
+            P[6, 0] * w[0] + P[6, 1] * w[1] + P[6, 2] * w[2] + P[6, 3] * w[3])
+
+
+@per_program(inline=True)
+def dopri5_component(s, work, h, b, i):
+    """Component i of the dense output with stage weights b (``dopri5_weights``)."""
+    acc = 0.0
+    for j in range(7):
+        acc += b[j] * work[M0 + j, i]
+    return s[i] + h * acc
+
+
 @per_program
 def dopri5_dense(s, f, work, h, theta, out):
-    t2 = theta * theta
-    powers = (theta, t2, t2 * theta, t2 * t2)
+    b = dopri5_weights(theta)   # once for all components
     for i in range(N_STATE):
-        acc = 0.0
-        for j in range(7):
-            b = P[j, 0] * powers[0] + P[j, 1] * powers[1] + P[j, 2] * powers[2] + P[j, 3] * powers[3]
-            acc += b * work[M0 + j, i]
-        out[i] = s[i] + h * acc
+        out[i] = dopri5_component(s, work, h, b, i)
+
+
+@per_program
+def dopri5_dense_one(s, f, work, h, theta, i):
+    return dopri5_component(s, work, h, dopri5_weights(theta), i)

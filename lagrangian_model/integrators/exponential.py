@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from ..program_parts import N_STATE, per_program
-from .core import M0, derivative, error_norm, hermite
+from .core import M0, derivative, error_norm, hermite, hermite_one
 
 
 @per_program
@@ -62,3 +62,8 @@ def exponential_step(p, t, s, f, h, work, cfg):
 @per_program
 def exponential_dense(s, f, work, h, theta, out):
     hermite(s, f, work[0], work[1], h, theta, out)
+
+
+@per_program
+def exponential_dense_one(s, f, work, h, theta, i):
+    return hermite_one(s, f, work[0], work[1], h, theta, i)

@@ -7,7 +7,7 @@ Kernels are compiled per program (``@per_program``, see program_parts.py).
 from __future__ import annotations
 
 from ..program_parts import N_STATE, per_program
-from .core import M0, derivative, hermite
+from .core import M0, derivative, hermite, hermite_one
 
 STABILITY_LIMIT = 2.5
 
@@ -49,3 +49,8 @@ def rk4_step(p, t, s, f, h, work, cfg):
 @per_program
 def rk4_dense(s, f, work, h, theta, out):
     hermite(s, f, work[0], work[1], h, theta, out)
+
+
+@per_program
+def rk4_dense_one(s, f, work, h, theta, i):
+    return hermite_one(s, f, work[0], work[1], h, theta, i)

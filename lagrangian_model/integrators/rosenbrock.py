@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from ..program_parts import N_STATE, N_SWITCH, per_program, switches
-from .core import ATOL, M0, assign, derivative, error_norm, hermite
+from .core import ATOL, M0, assign, derivative, error_norm, hermite, hermite_one
 
 GAMMA = 0.5
 A21 = 2.0
@@ -186,3 +186,8 @@ def rosenbrock_step(p, t, s, f, h, work, cfg):
 @per_program
 def rosenbrock_dense(s, f, work, h, theta, out):
     hermite(s, f, work[0], work[1], h, theta, out)
+
+
+@per_program
+def rosenbrock_dense_one(s, f, work, h, theta, i):
+    return hermite_one(s, f, work[0], work[1], h, theta, i)
