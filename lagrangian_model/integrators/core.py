@@ -160,14 +160,26 @@ def hermite_one(s, f, s_new, f_new, h, theta, i):
     return h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
 
 
+@per_program(inline=True)
+def crossing_value(p, t, s, f, work, h, comp, target, tmp, gp, theta):
+    """g(theta) of ``locate``: dense(theta)[comp] - target for a state component comp >= 0; for
+    comp < 0, switching function -1 - comp at the dense state (``gp``: room for them). Only what
+    g needs is evaluated: the one component (``dense_one``), for a switching function of the
+    height alone (``height_switch``) the height; ``tmp`` is scratch."""
+    if comp >= 0:
+        return dense_one(s, f, work, h, theta, comp) - target
+    if -1 - comp < N_HEIGHT_SWITCHES:
+        return height_switch(-1 - comp, dense_one(s, f, work, h, theta, 1), p)
+    dense(s, f, work, h, theta, tmp)
+    effect_switches(t + theta * h, tmp, p, gp)
+    return gp[-1 - comp]
+
+
 @per_program
 def locate(p, t, s, f, work, h, comp, target, tmp, gp, a, ga, b, gb):
-    """(theta, evaluations): theta in (a, b] where g(theta) = 0, given g(a) = ga and g(b) = gb of
-    opposite signs (Illinois variant of regula falsi), and the number of dense-output
-    evaluations it took. g = dense(theta)[comp] - target for a state component comp >= 0;
-    for comp < 0, switching function -1 - comp at the dense state (``gp``: room for them).
-    Only what g needs is evaluated: the one component (``dense_one``), for a switching function
-    of the height alone (``height_switch``) the height; ``tmp`` is scratch."""
+    """(theta, evaluations): theta in (a, b] where g(theta) = 0 (``crossing_value``), given
+    g(a) = ga and g(b) = gb of opposite signs (Illinois variant of regula falsi), and the number
+    of dense-output evaluations it took."""
     # converged when |g| is 1e-12 of its bracket values (a relative 1e-12 in the located time)
     g_tol = 1e-12 * max(abs(ga), abs(gb))
     side = 0
@@ -179,14 +191,7 @@ def locate(p, t, s, f, work, h, comp, target, tmp, gp, a, ga, b, gb):
         c = b - gb * (b - a) / (gb - ga)
         if not (a < c < b):
             c = 0.5 * (a + b)
-        if comp >= 0:
-            gc = dense_one(s, f, work, h, c, comp) - target
-        elif -1 - comp < N_HEIGHT_SWITCHES:
-            gc = height_switch(-1 - comp, dense_one(s, f, work, h, c, 1), p)
-        else:
-            dense(s, f, work, h, c, tmp)
-            effect_switches(t + c * h, tmp, p, gp)
-            gc = gp[-1 - comp]
+        gc = crossing_value(p, t, s, f, work, h, comp, target, tmp, gp, c)
         if gc * gb > 0:
             b, gb = c, gc
             if side == -1:
@@ -204,17 +209,50 @@ def locate(p, t, s, f, work, h, comp, target, tmp, gp, a, ga, b, gb):
 
 
 @per_program
-def first_seam(p, t, s, f, work, h, g0, g1, gp, tmp):
-    """(theta, evaluations): the earliest theta in (0, 1] at which a switching function that
+def first_seam(p, t, s, f, work, h, g0, g1, gp, tmp, est, gap):
+    """(theta, evaluations): where the step must end to land on a seam, and the dense-output
+    evaluations it took. theta is the earliest theta in (0, 1] at which a switching function that
     changed sign over the step (values g0 at its start, g1 at its end) crosses zero on the dense
-    output (2.0 if none changed sign), and the dense-output evaluations it took."""
+    output (``locate``), if that lies in (gap, 1 - gap); otherwise theta is outside that range
+    (2.0 if none changed sign): the step is then not retaken.
+
+    A crossing is located only where it can decide theta: one sign test on the dense output
+    (one crossing per switching function and step) shows a root beyond an earlier one already
+    located, or within 1 - gap .. 1 (either cannot change where the step ends), or within
+    0 .. gap (no landing at all); the candidates are taken in the order of their root
+    estimated from g0, g1 (``est``: room for N_SWITCH entries), so the earliest usually comes
+    first. The theta returned is the one ``locate`` gives for the earliest crossing."""
+    changed = 0
+    for i in range(N_SWITCH):
+        est[i] = 3.0
+        if g0[i] * g1[i] < 0.0:
+            est[i] = g0[i] / (g0[i] - g1[i])
+            changed += 1
     best = 2.0
     n = 0
-    for i in range(N_SWITCH):
-        if g0[i] * g1[i] < 0.0:
-            th, k = locate(p, t, s, f, work, h, -1 - i, 0.0, tmp, gp, 0.0, g0[i], 1.0, g1[i])
-            n += k
-            best = min(best, th)
+    for _ in range(changed):
+        i = 0
+        for j in range(1, N_SWITCH):
+            if est[j] < est[i]:
+                i = j
+        guess = est[i]
+        est[i] = 3.0
+        comp = -1 - i
+        if best < 2.0:
+            n += 1
+            if crossing_value(p, t, s, f, work, h, comp, 0.0, tmp, gp, best) * g0[i] > 0.0:
+                continue   # not yet crossed at best: its crossing lies beyond
+        elif guess < 0.5:
+            n += 1
+            if crossing_value(p, t, s, f, work, h, comp, 0.0, tmp, gp, gap) * g1[i] > 0.0:
+                return 0.0, n   # crossed by gap: the step starts on this seam and is not retaken
+        else:
+            n += 1
+            if crossing_value(p, t, s, f, work, h, comp, 0.0, tmp, gp, 1.0 - gap) * g0[i] > 0.0:
+                continue   # crossed after 1 - gap: no landing on it
+        th, k = locate(p, t, s, f, work, h, comp, 0.0, tmp, gp, 0.0, g0[i], 1.0, g1[i])
+        n += k
+        best = min(best, th)
     return best, n
 
 
@@ -279,11 +317,12 @@ def drive_hop(p, s0, cfg, traj, work, res):
     y_c = cfg[Y_CONTACT]
     adaptive = cfg[ADAPTIVE] > 0.0
     start(p, t, s, f, work)
-    seams = np.zeros((3, max(N_SWITCH, 1)))   # switching functions: step start, step end, probe
-    g0, g1, gp = seams[0], seams[1], seams[2]
+    seams = np.zeros((4, max(N_SWITCH, 1)))   # switching functions: step start, step end, probe; estimates
+    g0, g1, gp, est = seams[0], seams[1], seams[2], seams[3]
     if N_SWITCH > 0:
         switches(t, s, p, g0)
     landings = 0        # retakes of the current step to land on a seam
+    gap = min(cfg[RTOL], LANDING_GAP)
     nland = 0
     h_seam, err_seam = 0.0, 0.0   # the step that first crossed the seam, and its error
     n_ctrl = 0          # accepted steps since the start or the last seam (step-size history)
@@ -333,10 +372,11 @@ def drive_hop(p, s0, cfg, traj, work, res):
             break
         if N_SWITCH > 0:
             switches(t + h, s_new, p, g1)
-            th, k = first_seam(p, t, s, f, work, h, g0, g1, gp, tmp)
-            ndense += k
-            gap = min(cfg[RTOL], LANDING_GAP)
-            if gap < th < 1.0 - gap and landings < MAX_LANDINGS and th * h > cfg[DT_MIN]:
+            th = 2.0
+            if landings < MAX_LANDINGS:
+                th, k = first_seam(p, t, s, f, work, h, g0, g1, gp, tmp, est, gap)
+                ndense += k
+            if gap < th < 1.0 - gap and th * h > cfg[DT_MIN]:
                 if landings == 0:
                     h_seam, err_seam = h, err
                 landings += 1
