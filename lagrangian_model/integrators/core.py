@@ -32,7 +32,9 @@ MAX_LANDINGS times, each on the last retake's dense output, until the seam lies 
 cfg[RTOL] (at most LANDING_GAP) of the step's end or start: what is left straddled costs an
 error of that fraction of the step's, below the tolerance). The next step starts on the seam, with the step size that
 reached it and a fresh step-size history. Such a step is a *landing*, not a rejection
-(res[R_NLAND] counts them). Two crossings of one switching function within one step (in and
+(res[R_NLAND] counts them). A crossing that cannot change where the step ends (beyond an
+earlier one, or within the gap of either end) is told apart by one sign test and not located
+(``first_seam``); after MAX_LANDINGS retakes nothing is located. Two crossings of one switching function within one step (in and
 out again) are not seen. A grain launched below the contact height that falls back before clearing it
 meets the bed at its peak (its height is then below zero).
 
