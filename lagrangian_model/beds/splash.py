@@ -80,20 +80,26 @@ def continuous(ux, uy, speed):
 @_inline
 def continuous_hull(mu, e, f, fixed_tangent, stick, vx, vy, lo, hi, n_grid):
     """(found, a_lo, a_hi): the hull of the angles in [lo, hi] whose rebound is continuous, found
-    on ``n_grid`` equally spaced angles, each edge bisected 60 times."""
+    on ``n_grid`` equally spaced angles (the first and the last continuous one, searched from
+    either end), each edge bisected 60 times."""
     speed = math.hypot(vx, vy)
     step = (hi - lo) / (n_grid - 1)
     first = -1
-    last = -1
     for k in range(n_grid):
         a = hi if k == n_grid - 1 else k * step + lo
         ux, uy = rebound_on(mu, e, f, fixed_tangent, stick, vx, vy, a)
         if continuous(ux, uy, speed):
-            if first < 0:
-                first = k
-            last = k
+            first = k
+            break
     if first < 0:
         return False, lo, hi
+    last = first
+    for k in range(n_grid - 1, first, -1):
+        a = hi if k == n_grid - 1 else k * step + lo
+        ux, uy = rebound_on(mu, e, f, fixed_tangent, stick, vx, vy, a)
+        if continuous(ux, uy, speed):
+            last = k
+            break
     edges = np.empty(2)
     for side in range(2):
         k = first if side == 0 else last
