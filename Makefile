@@ -33,8 +33,10 @@ compile-cache: $(STAMP)
 demo: setup
 	$(BIN)/saltation run cases/lee_hsu_run4
 
+# One pytest worker per core (pytest-xdist), each test file on one worker so that its
+# module fixtures (an OpenFOAM run, a settled DEM bed, a compiled program) are made once.
 test: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile
 
 clean:
 	rm -rf results .pytest_cache

@@ -11,10 +11,18 @@ from scripts.bench import effects
 from scripts.cli import main
 
 
+# Every row of a scene is a program of its own (its effects, bed and integrator) compiled once,
+# 15-40 s each on a cold cache: the tiny run takes the two scenes that share the dopri5 programs
+# and leaves out the fine sand's exponential integrator (7 more programs that nothing else uses).
+TINY_SCENES = ("lee_hsu_run4", "gravel_15mm")
+
+
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    code = main(["bench", "effects", "--grains", "4", "--hops", "4", "--quiet", "--json", "--out", str(out)])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(effects, "SCENES", TINY_SCENES)
+        code = main(["bench", "effects", "--grains", "4", "--hops", "4", "--quiet", "--json", "--out", str(out)])
     return code, out / "effects"
 
 
@@ -29,10 +37,10 @@ def test_tiny_run_writes_the_rows_of_every_scene(tiny_run, capsys):
     optional = [e for e in EFFECTS if e not in default]
     optional += [e for e in effects.REQUESTED if e not in optional]
     labels = ["default", *(f"+{e}" for e in optional), "all"]
-    assert [s["scene"] for s in result["scenes"]] == list(effects.SCENES)
+    assert [s["scene"] for s in result["scenes"]] == list(TINY_SCENES)
     with open(out / "effects.csv") as f:
         lines = list(csv.DictReader(f))
-    assert len(lines) == len(effects.SCENES) * len(labels)
+    assert len(lines) == len(TINY_SCENES) * len(labels)
     for s in result["scenes"]:
         assert [r["row"] for r in s["rows"]] == labels
         base = s["rows"][0]

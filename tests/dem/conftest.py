@@ -1,4 +1,4 @@
-"""Fixtures for the LIGGGHTS tests: a private runs/ directory and the default DEM case."""
+"""Fixtures for the LIGGGHTS tests: the run store and the default DEM case."""
 from __future__ import annotations
 
 import pytest
@@ -6,15 +6,10 @@ import pytest
 from dem_validation.config import load_impact_case
 
 
-@pytest.fixture(scope="session")
-def runs_dir(tmp_path_factory):
-    """One runs/ directory for the whole session (calibrations and beds are cached there)."""
-    return tmp_path_factory.mktemp("runs")
-
-
-@pytest.fixture(autouse=True)
-def _private_runs(runs_dir, monkeypatch):
-    monkeypatch.setenv("SALTATION_RUNS", str(runs_dir))
+@pytest.fixture
+def runs_dir(session_run_store):
+    """The session's run store (tests/conftest.py): calibrations and beds are cached there."""
+    return session_run_store
 
 
 @pytest.fixture
