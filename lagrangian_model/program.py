@@ -112,8 +112,9 @@ def program_source(effects, profile, offsets, prof_slice, method: str, cache: bo
     for m in modules:
         text.append(f"\n# ---- per-program functions of {m.__name__}\n")
         text.extend("\n" + _compiled_source(f) + "\n" for f in _per_program_functions(m))
+    own_one = hasattr(modules[-1], f"{method}_dense_one")
     text.append(f"\nstart = {method}_start\nstep = {method}_step\ndense = {method}_dense\n"
-                f"dense_one = {method}_dense_one\n")
+                f"dense_one = {method + '_dense_one' if own_one else 'dense_component'}\n")
     return "".join(text)
 
 

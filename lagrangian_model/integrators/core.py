@@ -162,6 +162,15 @@ def hermite_one(s, f, s_new, f_new, h, theta, i):
     return h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
 
 
+@per_program
+def dense_component(s, f, work, h, theta, i):
+    """Component i of the full ``dense`` output: the program's ``dense_one`` for an integrator that
+    does not define its own ``<name>_dense_one`` (slower: the whole state is interpolated)."""
+    out = np.empty(N_STATE)
+    dense(s, f, work, h, theta, out)
+    return out[i]
+
+
 @per_program(inline=True)
 def crossing_value(p, t, s, f, work, h, comp, target, tmp, gp, theta):
     """g(theta) of ``locate``: dense(theta)[comp] - target for a state component comp >= 0; for
