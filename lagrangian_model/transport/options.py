@@ -39,5 +39,11 @@ class TransportOptions(Options):
 
 
 def transport_options(scene) -> TransportOptions:
-    """The scene's ``[transport]`` table, or its defaults where the case has none."""
+    """The scene's ``[transport]`` table, or its defaults where the case has none. Refused unless
+    the flow is a log law: each Shields number of the curve is a U* of that law, and a table or
+    OpenFOAM profile is a flow at one U* only."""
+    kind = scene.flow.get("kind", "loglaw")
+    if kind != "loglaw":
+        raise InputError("flow.kind", f"bed-load transport needs kind = \"loglaw\" (each Shields number sets "
+                                      f"U* of the log law; a {kind} profile is one flow at one U*), got {kind!r}")
     return scene.case.transport or TransportOptions()

@@ -33,6 +33,17 @@ def test_bad_input_is_refused_naming_the_key(tmp_path, capsys, transport, key):
     assert not (tmp_path / "out").exists()
 
 
+def test_a_flow_that_is_not_a_log_law_is_refused_naming_flow_kind(tmp_path, capsys):
+    """A Shields sweep sets U* of the log law; a table profile is one flow at one U*."""
+    (tmp_path / "p.csv").write_text("y_m,U_m_s\n0.001,0.2\n0.01,0.5\n0.05,0.7\n")
+    text = BASE.replace('kind = "loglaw"', 'kind = "table"\ntable = "p.csv"', 1)
+    assert text != BASE
+    (tmp_path / "case.toml").write_text(text + "[transport]\nustar = [0.05]\n")
+    code, out, err = run_cli(capsys, "transport", tmp_path / "case.toml", "--out", tmp_path / "out")
+    assert code == 2 and out == "" and not (tmp_path / "out").exists()
+    assert "flow.kind" in err and "'table'" in err and len(err.strip().splitlines()) == 1, err
+
+
 def test_below_threshold_is_zero_with_the_reason_and_rate_rises(tmp_path, capsys):
     case = _case(tmp_path, "ustar = [0.03, 0.045, 0.06, 0.075]\ncoupling = false\nhops = 20\ngrains = 8\nsampled_grains = 3\n")
     r = run_json(capsys, "transport", case, "--out", tmp_path / "out", "--quiet")
