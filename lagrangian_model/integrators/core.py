@@ -137,15 +137,18 @@ def error_norm(err, s, s_new, cfg):
     return math.sqrt(total / N_STATE)
 
 
+@per_program(inline=True)
+def hermite_weights(theta):
+    """The cubic Hermite basis at theta in [0, 1]: weights of s, h f, s_new and h f_new."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    return 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + theta, -2 * t3 + 3 * t2, t3 - t2
+
+
 @per_program
 def hermite(s, f, s_new, f_new, h, theta, out):
     """Cubic Hermite interpolation of each component from values and slopes at both ends."""
-    t2 = theta * theta
-    t3 = t2 * theta
-    h00 = 2 * t3 - 3 * t2 + 1
-    h10 = t3 - 2 * t2 + theta
-    h01 = -2 * t3 + 3 * t2
-    h11 = t3 - t2
+    h00, h10, h01, h11 = hermite_weights(theta)
     for i in range(N_STATE):
         out[i] = h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
 
@@ -153,12 +156,7 @@ def hermite(s, f, s_new, f_new, h, theta, out):
 @per_program(inline=True)
 def hermite_one(s, f, s_new, f_new, h, theta, i):
     """Component i of ``hermite`` (the same arithmetic, so the same value)."""
-    t2 = theta * theta
-    t3 = t2 * theta
-    h00 = 2 * t3 - 3 * t2 + 1
-    h10 = t3 - 2 * t2 + theta
-    h01 = -2 * t3 + 3 * t2
-    h11 = t3 - t2
+    h00, h10, h01, h11 = hermite_weights(theta)
     return h00 * s[i] + h10 * h * f[i] + h01 * s_new[i] + h11 * h * f_new[i]
 
 

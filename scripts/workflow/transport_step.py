@@ -42,12 +42,12 @@ def run(state, update) -> tuple[bool, None, str]:
     return False, None, detail
 
 
-def _without_times(value):
+def without_times(value):
     """``value`` without its wall times (a summary holds the same bytes for the same case and seed)."""
     if isinstance(value, dict):
-        return {k: _without_times(v) for k, v in value.items() if "seconds" not in k}
+        return {k: without_times(v) for k, v in value.items() if "seconds" not in k}
     if isinstance(value, list):
-        return [_without_times(v) for v in value]
+        return [without_times(v) for v in value]
     return value
 
 
@@ -58,7 +58,7 @@ def summary(state) -> dict:
     table = {k: r[k] for k in keep if k in r}
     for i, p in enumerate(r["points"][:REFERABLE_POINTS]):
         table[f"point_{i}"] = {"shields": p["shields"], "Q_star": final_q_star(p)}
-    return {"bedload": _without_times(table)}
+    return {"bedload": without_times(table)}
 
 
 def final_q_star(point: dict) -> dict:

@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+from scripts.workflow.transport_step import without_times
 from support import CASES, run_cli, run_json
 
 BASE = (CASES / "transport_run4" / "case.toml").read_text().split("[transport]")[0]
@@ -78,14 +79,6 @@ def test_a_directory_of_user_files_is_refused_before_any_work(tmp_path, capsys, 
     assert (out / "notes.txt").read_text() == "keep"
 
 
-def _without_times(value):
-    if isinstance(value, dict):
-        return {k: _without_times(v) for k, v in value.items() if "seconds" not in k}
-    if isinstance(value, list):
-        return [_without_times(v) for v in value]
-    return value
-
-
 def test_points_on_a_dask_cluster_give_the_serial_numbers(tmp_path, capsys):
     # two coupled points, each its own task on a local cluster of two processes: the same seeded
     # ensembles and fixed points, so the same numbers as one after the other
@@ -94,7 +87,7 @@ def test_points_on_a_dask_cluster_give_the_serial_numbers(tmp_path, capsys):
     serial = run_json(capsys, "transport", case, "--quiet", "--threads", "1")
     parallel = run_json(capsys, "transport", case, "--quiet", "--workers", "2")
     assert all(p["Q_star"] > 0.0 and "coupling" in p for p in serial["points"])
-    assert _without_times(parallel["points"]) == _without_times(serial["points"])
+    assert without_times(parallel["points"]) == without_times(serial["points"])
 
 
 @pytest.mark.parametrize("argv, key", [
