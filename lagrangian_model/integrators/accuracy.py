@@ -106,7 +106,7 @@ def store_step(model, seed: int):
     target), its profile and ``seed``."""
     import numba
 
-    from .. import run_store
+    from .. import compile_cache, run_store
     from ..scene import MODEL_TABLES
 
     tables = model.scene.to_dict()
@@ -114,7 +114,7 @@ def store_step(model, seed: int):
     scene["integrator"] = {k: v for k, v in tables["integrator"].items() if k not in CHOOSING}
     inputs = {"scene": scene, "seed": seed,
               "profile": {"kind": type(model.profile).__name__, "params": model.profile.params}}
-    return run_store.step(STORE_KIND, inputs, code=run_store.code_hash(Path(__file__).resolve().parents[1]),
+    return run_store.step(STORE_KIND, inputs, code=compile_cache.code_hash(),
                           solvers={"numba": numba.__version__, "numpy": np.__version__})
 
 
