@@ -30,11 +30,12 @@ N_SWITCH = 0  # placeholder; each program defines its own
 N_HEIGHT_SWITCHES = 0  # placeholder; each program defines its own
 
 
-def per_program(func=None, *, inline: bool = False, parallel: bool = False):
+def per_program(func=None, *, inline: bool = False, nogil: bool = False):
     """Mark ``func`` for copying into every program (``inline``: numba ``inline="always"``;
-    ``parallel``: compiled with ``parallel=True``, for ``numba.prange`` loops)."""
+    ``nogil``: compiled with ``nogil=True``, for loops that Python threads run side by side,
+    ``grain_threads``)."""
     def mark(f):
-        f.per_program = {"inline": inline, "parallel": parallel}
+        f.per_program = {"inline": inline, "nogil": nogil}
         return f
     return mark(func) if func is not None else mark
 
