@@ -373,8 +373,6 @@ def bedload_view(scene) -> BedloadConfig:
                                           f"where named, lift only: got {list(scene.effect_names)}")
     if "lift" in names and scene.effect_options("lift")["direction"] != "bed_normal":
         raise InputError("effects.lift.direction", "the DEM forcing's lift is bed_normal")
-    if scene.dem["np"] != 1:
-        raise InputError("dem.np", f"the coupled bed runs in one serial LIGGGHTS library: needs 1, got {scene.dem['np']}")
     bed, coupling = scene.dem["bed"], scene.dem["coupling"]
     if not bed["average_from"] < bed["duration"]:
         raise InputError("dem.bed.average_from", f"must be below dem.bed.duration = {bed['duration']:g} s, got "

@@ -18,20 +18,38 @@ a warning and leaves the buffer untouched). Per-atom fix data (``fix property/at
 gathered by the library: :meth:`Library.gather_fix` / :meth:`Library.scatter_fix` map it
 through the atom IDs.
 
-The instance is serial (``lammps_open_no_mpi``: MPI_COMM_WORLD of a singleton). Screen output
-goes line-buffered to ``<name>.screen`` in the work directory (so the ``ERROR`` line of an
-``MPI_Abort`` is not lost in a stdio buffer), the LIGGGHTS log to ``<name>.log``.
+Screen output goes line-buffered to ``<name>.screen`` in the work directory (so the ``ERROR``
+line of an ``MPI_Abort`` is not lost in a stdio buffer), the LIGGGHTS log to ``<name>.log``.
+
+Ranks: ``Liggghts(..., np=1)`` is one serial process (``lammps_open_no_mpi``: MPI_COMM_WORLD of
+a singleton). With ``np`` = N > 1 the child is ``mpirun -np N`` (``dem_validation.mpi``) of N
+Python processes, each opening the library on MPI_COMM_WORLD of N ranks; each rank connects to
+the caller over a Unix-domain socket in a private directory, the caller sends every request to
+every rank (so all ranks make the same LIGGGHTS calls in the same order, and a rank waiting for
+the next request sleeps in ``recv`` instead of spinning in an MPI broadcast), and only rank 0
+answers. Global values (``natoms``, ``dt``, the box, an equal-style variable) are the same on
+every rank; ``gather``/``scatter``/``gather_fix``/``scatter_fix``/``ids`` work on all atoms
+(LIGGGHTS's gather sums the ranks' shares with MPI_Allreduce, the fix data is reduced the same
+way through :class:`Communicator`); ``extract_atom``, ``extract_fix``, an atom-style variable
+and ``nlocal`` are rank 0's local atoms only. LIGGGHTS writes its screen and log on rank 0; the
+other ranks' stdout and stderr (Python errors, MPI messages) go to the same screen file through
+``mpirun``.
 """
 from __future__ import annotations
 
 import contextlib
 import ctypes
 import os
+import pickle
+import shutil
+import signal
 import socket
 import subprocess
 import sys
+import tempfile
+import time
 import traceback
-from multiprocessing.connection import Connection
+from multiprocessing.connection import Client, Connection
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +59,8 @@ from lagrangian_model.errors import RunError
 LIBRARY_NAME = "libliggghts.so.3"
 DEBIAN_PACKAGE = "libliggghts3"
 LIBRARY_ENV = "SALTATION_LIGGGHTS_LIBRARY"   # another path or name of the shared library
+MPI_LIBRARY = "libmpi.so.40"                 # Open MPI 4, which the Debian LIGGGHTS links
+MPI_PACKAGE = "libopenmpi3"
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 START_TIMEOUT = 120.0   # s: the child's start (Python, numpy, the library and its VTK/MPI libraries)
 
@@ -52,6 +72,7 @@ ATOM_FIELDS = {
 }
 # lammps_extract_global: name -> C type
 GLOBALS = {"dt": ctypes.c_double, "natoms": ctypes.c_int64, "nlocal": ctypes.c_int, "nghost": ctypes.c_int,
+           **{f"proc{a}": ctypes.c_int for a in "xyz"},
            **{f"box{a}{s}": ctypes.c_double for a in "xyz" for s in ("lo", "hi")}}
 
 
@@ -82,19 +103,73 @@ def _line_buffered_stdout() -> None:
     libc.setvbuf(ctypes.c_void_p.in_dll(libc, "stdout"), None, 1, 0)   # _IOLBF
 
 
+class Communicator:
+    """MPI_COMM_WORLD of this process through Open MPI's C library (ctypes: no mpi4py), after
+    MPI_Init (which ``lammps_open_no_mpi`` calls): ``rank``, ``size`` and the reductions the
+    parallel :class:`Library` needs. Open MPI's handles are the addresses of its global objects
+    (``ompi_mpi_comm_world``, ``ompi_mpi_double``, ``ompi_mpi_op_sum`` ...)."""
+
+    TYPES = {np.dtype(np.float64): "ompi_mpi_double", np.dtype(np.int64): "ompi_mpi_int64_t"}
+    OPS = {"sum": "ompi_mpi_op_sum", "max": "ompi_mpi_op_max"}
+
+    def __init__(self, name: str = MPI_LIBRARY):
+        try:
+            self._mpi = mpi = ctypes.CDLL(name, mode=ctypes.RTLD_GLOBAL)
+        except OSError as exc:
+            raise RunError(f"the MPI library {name} cannot be loaded ({exc}): install the Debian package "
+                           f"'{MPI_PACKAGE}'") from None
+        p, i = ctypes.c_void_p, ctypes.c_int
+        for fn, args in (("MPI_Comm_rank", [p, ctypes.POINTER(i)]), ("MPI_Comm_size", [p, ctypes.POINTER(i)]),
+                         ("MPI_Allreduce", [p, p, i, p, p, p]), ("MPI_Finalized", [ctypes.POINTER(i)]),
+                         ("MPI_Finalize", [])):
+            f = getattr(mpi, fn)
+            f.argtypes, f.restype = args, i
+        self._world = self._handle("ompi_mpi_comm_world")
+        self.rank, self.size = self._query(mpi.MPI_Comm_rank), self._query(mpi.MPI_Comm_size)
+
+    def allreduce(self, values, op: str) -> np.ndarray:
+        """``values`` (float64 or int64 array) reduced elementwise over all ranks with ``op``
+        (``sum`` or ``max``); the same result on every rank."""
+        send = np.ascontiguousarray(values)
+        out = np.empty_like(send)
+        code = self._mpi.MPI_Allreduce(send.ctypes.data, out.ctypes.data, send.size,
+                                       self._handle(self.TYPES[send.dtype]), self._handle(self.OPS[op]), self._world)
+        if code:
+            raise RunError(f"MPI_Allreduce failed with MPI error code {code}")
+        return out
+
+    def finalize(self) -> None:
+        """MPI_Finalize, once (mpirun counts a rank that exits without it as failed)."""
+        if not self._query(self._mpi.MPI_Finalized):
+            self._mpi.MPI_Finalize()
+
+    def _handle(self, symbol: str) -> ctypes.c_void_p:
+        return ctypes.c_void_p(ctypes.addressof(ctypes.c_char.in_dll(self._mpi, symbol)))
+
+    def _query(self, fn) -> int:
+        value = ctypes.c_int()
+        code = fn(self._world, ctypes.byref(value)) if fn is not self._mpi.MPI_Finalized else fn(ctypes.byref(value))
+        if code:
+            raise RunError(f"{fn.__name__} failed with MPI error code {code}")
+        return value.value
+
+
 class Library:
     """One LIGGGHTS instance in this process (see the module docstring; an error ends the process).
 
     ``log``: the LIGGGHTS log file (None: none). Screen output goes to this process's stdout.
+    ``parallel``: this process is one of the ranks of an ``mpirun`` (every rank must make the same
+    calls); gather and scatter then cover the atoms of all ranks.
     """
 
-    def __init__(self, log: str | Path | None = None, library: str | None = None):
+    def __init__(self, log: str | Path | None = None, library: str | None = None, parallel: bool = False):
         self._lib = _load(library)
         args = [b"liggghts", b"-log", str(log).encode() if log else b"none"]
         argv = (ctypes.c_char_p * len(args))(*args)
         handle = ctypes.c_void_p()
         self._lib.lammps_open_no_mpi(len(args), argv, ctypes.byref(handle))
         self._handle = handle
+        self.comm = Communicator() if parallel else None
         self.started = False   # a first full `run` has set the system up
 
     # -- commands ---------------------------------------------------------------------------
@@ -133,7 +208,8 @@ class Library:
         return int(self.extract_global("natoms"))
 
     def extract_global(self, name: str) -> float | int:
-        """A global value (``dt``, ``natoms``, ``nlocal``, ``boxxlo`` ... ``boxzhi``)."""
+        """A global value (``dt``, ``natoms``, ``boxxlo`` ... ``boxzhi``, the processor grid
+        ``procx``/``procy``/``procz``) or this rank's ``nlocal``/``nghost``."""
         ctype = GLOBALS.get(name)
         if ctype is None:
             raise RunError(f"LIGGGHTS global {name!r} is not one of {', '.join(GLOBALS)}")
@@ -198,12 +274,13 @@ class Library:
                                        data.ctypes.data)
 
     def gather_fix(self, fix_id: str, columns: int) -> np.ndarray:
-        """Per-atom data of fix ``fix_id`` in ID order (serial: every atom is local)."""
+        """Per-atom data of fix ``fix_id`` of every atom in ID order: each rank places its local
+        atoms, the ranks' shares are summed (each atom is local on one rank)."""
         n = self._consecutive_ids()
         local = self.extract_fix(fix_id, columns)
-        out = np.empty_like(local[:n])
-        out[self.extract_atom("id")[:n] - 1] = local[:n]
-        return out
+        out = np.zeros((n, *local.shape[1:]))
+        out[self.extract_atom("id") - 1] = local
+        return out if self.comm is None else self.comm.allreduce(out, "sum")
 
     def scatter_fix(self, fix_id: str, columns: int, values) -> None:
         """Write per-atom data of fix ``fix_id`` from ``values`` in ID order."""
@@ -211,7 +288,7 @@ class Library:
         data = np.asarray(values, dtype=np.float64)
         if data.shape != ((n, columns) if columns else (n,)):
             raise RunError(f"scatter to fix {fix_id!r}: {data.shape} values for {n} atoms of {max(columns, 1)} each")
-        self.extract_fix(fix_id, columns)[:n] = data[self.extract_atom("id")[:n] - 1]
+        self.extract_fix(fix_id, columns)[:] = data[self.extract_atom("id") - 1]   # this rank's atoms
 
     # -- life ---------------------------------------------------------------------------------
     def close(self) -> None:
@@ -233,13 +310,26 @@ class Library:
         return self._handle
 
     def _consecutive_ids(self) -> int:
-        """natoms, after checking that the atom IDs are 1..natoms and every atom is local."""
+        """natoms, after checking that the atom IDs are 1..natoms and every atom is local on one
+        rank (atom IDs are unique: natoms local atoms with IDs in 1..natoms are all of them)."""
+        if self.comm is not None:
+            return self._consecutive_ids_on_ranks()
         n, nlocal = self.natoms, self.extract_global("nlocal")
         ids = self.extract_atom("id")
         if nlocal != n or (n and (ids.min() != 1 or ids.max() != n)):
             raise RunError(f"LIGGGHTS atom IDs are not 1..{n} on this process ({nlocal} local atoms, IDs "
                            f"{ids.min() if nlocal else '-'}..{ids.max() if nlocal else '-'}): gather and scatter "
                            "need consecutive IDs")
+        return n
+
+    def _consecutive_ids_on_ranks(self) -> int:
+        n, ids = self.natoms, self.extract_atom("id")
+        total = int(self.comm.allreduce(np.array([ids.size], dtype=np.int64), "sum")[0])
+        high, low = self.comm.allreduce(np.array([ids.max(initial=0), -ids.min(initial=n + 1)], dtype=np.int64),
+                                        "max")
+        if total != n or (n and (-low != 1 or high != n)):
+            raise RunError(f"LIGGGHTS atom IDs are not 1..{n} over {self.comm.size} ranks ({total} local atoms in "
+                           f"all, IDs {-low}..{high}): gather and scatter need consecutive IDs")
         return n
 
     def _view(self, ptr, dtype, cols: int, what: str) -> np.ndarray:
@@ -269,6 +359,30 @@ def _serve(fd: int, workdir: str, name: str, library: str) -> None:
         conn.send(("error", str(exc)))
         return
     conn.send(("ok", None))
+    _requests(lib, conn, True)
+
+
+def _serve_rank(address: str, workdir: str, name: str, library: str) -> None:
+    """One rank of an ``mpirun``: connect to the caller at ``address``, open the library on all
+    ranks, say ("ok", (rank, pid)) and serve the requests every rank receives; only rank 0 answers them."""
+    conn = Client(address, family="AF_UNIX")
+    os.chdir(workdir)
+    _line_buffered_stdout()
+    try:
+        lib = Library(f"{name}.log", library or None, parallel=True)
+    except RunError as exc:
+        conn.send(("error", str(exc)))
+        return
+    conn.send(("ok", (lib.comm.rank, os.getpid())))
+    try:
+        _requests(lib, conn, lib.comm.rank == 0)
+    finally:
+        lib.comm.finalize()
+
+
+def _requests(lib: Library, conn: Connection, answer: bool) -> None:
+    """Run the (method, args) requests arriving on ``conn`` on ``lib`` until 'close' or the end of
+    the connection; send each result (or error) when ``answer``."""
     while True:
         try:
             method, args = conn.recv()
@@ -277,21 +391,26 @@ def _serve(fd: int, workdir: str, name: str, library: str) -> None:
             return
         if method == "close":
             lib.close()
-            conn.send(("ok", None))
+            if answer:
+                conn.send(("ok", None))
             return
         try:
             result = getattr(lib, method)(*args)
             results = result if method == "batch" else [result]
             results = [r.copy() if isinstance(r, np.ndarray) else r for r in results]
-            conn.send(("ok", results if method == "batch" else results[0]))
+            reply = ("ok", results if method == "batch" else results[0])
         except RunError as exc:
-            conn.send(("error", str(exc)))
+            reply = ("error", str(exc))
         except Exception:   # a bug on this side: hand the traceback to the caller
-            conn.send(("error", traceback.format_exc()))
+            reply = ("error", traceback.format_exc())
+        if answer:
+            conn.send(reply)
 
 
 _CHILD = ("import sys; from dem_validation.liggghts_library import _serve; "
           "_serve(int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4])")
+_RANK = ("import sys; from dem_validation.liggghts_library import _serve_rank; "
+         "_serve_rank(sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4])")
 
 
 class Liggghts:
@@ -300,28 +419,87 @@ class Liggghts:
 
     ``workdir``: where LIGGGHTS runs (relative file names in commands are relative to it) and
     writes ``<name>.screen`` and ``<name>.log``. ``timeout``: seconds one call may take.
+    ``np``: MPI ranks (1: one serial process; N > 1: ``mpirun -np N``, see the module docstring).
     """
 
     CALLS = ("command", "commands", "file", "run", "batch", "extract_global", "extract_atom", "extract_fix",
              "extract_variable", "ids", "gather", "scatter", "gather_fix", "scatter_fix")
 
     def __init__(self, workdir: str | Path, name: str = "liggghts", timeout: float = 3600.0,
-                 library: str | None = None):
+                 library: str | None = None, np: int = 1):
         self.workdir = Path(workdir).resolve()
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.screen = self.workdir / f"{name}.screen"
         self.log = self.workdir / f"{name}.log"
         self.timeout = timeout
+        self.np = int(np)
+        self.rank_pids: list[int] = []   # the ranks' process IDs (np > 1)
         self._process = None
-        ours, theirs = socket.socketpair()
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(PACKAGE_ROOT), os.environ.get("PYTHONPATH", "")]))
+        if self.np > 1:
+            self._start_ranks(name, library, env)
+            return
+        ours, theirs = socket.socketpair()
         with ours, theirs, open(self.screen, "wb") as screen:
             self._process = subprocess.Popen(
                 [sys.executable, "-c", _CHILD, str(theirs.fileno()), str(self.workdir), name, library or ""],
                 pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, stdout=screen, stderr=subprocess.STDOUT,
                 env=env, cwd=self.workdir)
             self._conn = Connection(ours.detach())
+        self._conns = [self._conn]
         self._answer("start", START_TIMEOUT)
+
+    def _start_ranks(self, name: str, library: str | None, env: dict) -> None:
+        """``mpirun -np N`` of :func:`_serve_rank`; wait for every rank to connect and open the library."""
+        from .mpi import mpirun_command, mpirun_failure
+
+        private = tempfile.mkdtemp(prefix="saltation-liggghts-")   # mode 0700: only this user connects
+        address = os.path.join(private, "socket")
+        listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        conns = []
+        try:
+            argv = mpirun_command([sys.executable, "-c", _RANK, address, str(self.workdir), name, library or ""],
+                                  self.np)
+            listener.bind(address)
+            listener.listen(self.np)
+            listener.settimeout(0.5)
+            with open(self.screen, "wb") as screen:
+                self._process = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=screen,
+                                                 stderr=subprocess.STDOUT, env=env, cwd=self.workdir,
+                                                 start_new_session=True)
+            deadline = time.monotonic() + START_TIMEOUT
+            while len(conns) < self.np:
+                try:
+                    sock, _ = listener.accept()
+                except socket.timeout:
+                    if self._process.poll() is not None or time.monotonic() > deadline:
+                        break
+                    continue
+                sock.setblocking(True)
+                conns.append(Connection(sock.detach()))
+            replies = [conn.recv() if conn.poll(max(deadline - time.monotonic(), 1.0)) else ("error", None)
+                       for conn in conns]
+        except (EOFError, OSError):
+            replies = [("error", None)]
+        finally:
+            listener.close()
+            shutil.rmtree(private, ignore_errors=True)
+        failed = next((value for status, value in replies if status == "error"), None)
+        if len(conns) < self.np or failed is not None or not replies:
+            for conn in conns:
+                conn.close()
+            if self._process is not None:
+                self._stop(5.0)
+            if failed:   # the library's own message (e.g. it is not installed), the same on every rank
+                raise RunError(failed)
+            text = self.screen.read_text(errors="replace") if self.screen.exists() else ""
+            why = (mpirun_failure(text) or screen_error(self.screen)
+                   or f"{len(conns)} of {self.np} ranks started within {START_TIMEOUT:.0f} s")
+            raise RunError(f"liggghts library on {self.np} ranks did not start ({why}); log: {self.screen}")
+        order = sorted(range(self.np), key=lambda k: replies[k][1][0])
+        self._conns = [conns[k] for k in order]
+        self.rank_pids = [replies[k][1][1] for k in order]
+        self._conn = self._conns[0]
 
     def __getattr__(self, method: str):
         if method not in Liggghts.CALLS:
@@ -337,8 +515,10 @@ class Liggghts:
         """Run ``Library.<method>(*args)`` in the child and return its result."""
         if self._process is None:
             raise RunError("the LIGGGHTS session is closed")
+        request = pickle.dumps((method, args), pickle.HIGHEST_PROTOCOL)
         try:
-            self._conn.send((method, args))
+            for conn in self._conns:   # every rank makes every call
+                conn.send_bytes(request)
         except (BrokenPipeError, OSError):
             return self._died(method, args)
         return self._answer(self._describe(method, args), self.timeout, method, args)
@@ -348,16 +528,11 @@ class Liggghts:
         if self._process is None:
             return
         with contextlib.suppress(BrokenPipeError, EOFError, OSError):
-            self._conn.send(("close", ()))
+            for conn in self._conns:
+                conn.send(("close", ()))
             if self._conn.poll(30.0):
                 self._conn.recv()
-        try:
-            self._process.wait(30.0)
-        except subprocess.TimeoutExpired:
-            self._process.kill()
-            self._process.wait()
-        self._conn.close()
-        self._process = None
+        self._stop(30.0)
 
     def __enter__(self) -> "Liggghts":
         return self
@@ -375,10 +550,7 @@ class Liggghts:
         except (EOFError, OSError):
             ready = True
         if not ready:
-            self._process.kill()
-            self._process.wait()
-            self._process = None
-            self._conn.close()
+            self._stop(0.0)
             raise RunError(f"liggghts library: {what} took longer than {timeout:.0f} s; log: {self.screen}")
         try:
             status, value = self._conn.recv()
@@ -386,26 +558,42 @@ class Liggghts:
             return self._died(method, args)
         if status == "error":
             if method == "start":
-                self._process.wait(30.0)
-                self._process = None
-                self._conn.close()
+                self._stop(30.0)
             raise RunError(value if method == "start" else f"liggghts library: {what}: {value}")
         return value
 
     def _died(self, method: str, args):
         """The child ended inside a call: LIGGGHTS's ERROR line (or the exit status) as a RunError."""
-        try:
-            code = self._process.wait(30.0)
-        except subprocess.TimeoutExpired:
-            self._process.kill()
-            code = self._process.wait()
-        self._process = None
-        self._conn.close()
+        code = self._stop(30.0)
         error = screen_error(self.screen)
         command = failed_command(self.log)
         where = f"command {command!r}" if command else self._describe(method, args)
         why = error or f"the process ended with exit status {code}"
         raise RunError(f"liggghts failed in {where} ({why}); log: {self.screen}")
+
+    def _stop(self, wait: float) -> int:
+        """Wait up to ``wait`` s for the child to end, then kill it (``mpirun``: its whole process
+        group, SIGTERM first so that it takes its ranks down); close the connections; its exit status."""
+        process, self._process = self._process, None
+        try:
+            code = process.wait(wait) if wait > 0.0 else None
+        except subprocess.TimeoutExpired:
+            code = None
+        if code is None and self.np == 1:
+            process.kill()
+            code = process.wait()
+        elif code is None:
+            for sig, grace in ((signal.SIGTERM, 10.0), (signal.SIGKILL, None)):
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(process.pid, sig)
+                try:
+                    code = process.wait(grace)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+        for conn in getattr(self, "_conns", []):
+            conn.close()
+        return code
 
     @staticmethod
     def _describe(method: str, args) -> str:

@@ -9,6 +9,12 @@ normal to the bed, with a viscous damping ``dem.bed.settle_damping`` standing in
 (after Maurin et al. 2015, the set-up of YADE's two-way coupled bedload example). The settled
 centres are a run-store entry (``dem-mobile-bed``): runs at other slopes or water depths reuse them.
 
+On ``dem.np`` = N > 1 MPI ranks (the pour and the coupled run: ``liggghts_library``) the box is
+split across x and y only (``processors * * 1``): it is periodic and a few D wide there, while
+its height is mostly water with no grain in it, where LIGGGHTS's default grid (fewest cut faces)
+would split it and leave one rank nearly empty. Settling is chaotic, so a pour on N ranks gives
+another packing than the serial pour: N > 1 is in the settled bed's key (N = 1 keeps its key).
+
 All grains are spheres of one size and material; the contact is LIGGGHTS's Hertz model with
 tangential history, the case's restitution (``bed.restitution``, the LIGGGHTS input value) and
 friction (``bed.friction``); fixed grains do not see each other.
@@ -72,7 +78,8 @@ def time_step(cfg, speed: float) -> float:
 def system_commands(cfg, bed, data_file: str, dt: float) -> list[str]:
     """The LIGGGHTS system: box, grains, Hertz contact, fixed bottom, integration of the mobile grains."""
     e, mu = bed.restitution, bed.friction
-    return ["atom_style granular", "atom_modify map array", "boundary p p f", "newton off",
+    ranks = ["processors * * 1"] if cfg.np > 1 else []
+    return ranks + ["atom_style granular", "atom_modify map array", "boundary p p f", "newton off",
             "communicate single vel yes", "units si", f"read_data {data_file}",
             f"neighbor {0.1 * bed.diameter!r} bin", "neigh_modify delay 0 exclude type 1 1",
             f"fix m1 all property/global youngsModulus peratomtype {cfg.youngs_modulus!r} {cfg.youngs_modulus!r}",
@@ -95,7 +102,7 @@ def settled_step(cfg, bed):
     fields = ("diameter", "density", "gravity", "fluid_density", "restitution", "friction", "layers", "length",
               "width", "settle_time", "settle_damping", "seed")
     inputs = {"config": config_inputs(cfg), "bed": {name: getattr(bed, name) for name in fields},
-              "settle_speed": SETTLE_SPEED}
+              "settle_speed": SETTLE_SPEED, **({"np": cfg.np} if cfg.np > 1 else {})}
     return dem_step("dem-mobile-bed", inputs, [])
 
 
@@ -117,7 +124,7 @@ def _settle(cfg, bed, workdir: Path) -> None:
     g_sub = bed.gravity * (1.0 - 1.0 / bed.density_ratio)
     mass = bed.density * bed.grain_volume
     dt = time_step(cfg, SETTLE_SPEED)
-    with Liggghts(workdir, "pour") as lmp:
+    with Liggghts(workdir, "pour", np=cfg.np) as lmp:
         lmp.commands(system_commands(cfg, bed, "pour.data", dt)
                      + [f"fix settle_weight grains gravity {g_sub!r} vector 0.0 0.0 -1.0",
                         f"fix settle_damping grains viscous {bed.settle_damping * mass!r}"])
@@ -143,7 +150,7 @@ def open_settled(cfg, bed, workdir: Path, dt: float) -> tuple[Liggghts, np.ndarr
     length, width = box_size(bed)
     write_data(workdir / "bed.data", types, bed.diameter, bed.density, centres, np.zeros_like(centres),
                ((0.0, length), (0.0, width), (0.0, top)))
-    lmp = Liggghts(workdir, "bed")
+    lmp = Liggghts(workdir, "bed", np=cfg.np)
     try:
         lmp.commands(system_commands(cfg, bed, "bed.data", dt))
     except BaseException:
