@@ -73,6 +73,7 @@ ATOM_FIELDS = {
 # lammps_extract_global: name -> C type
 GLOBALS = {"dt": ctypes.c_double, "natoms": ctypes.c_int64, "nlocal": ctypes.c_int, "nghost": ctypes.c_int,
            **{f"proc{a}": ctypes.c_int for a in "xyz"},
+           **{f"sub{a}{s}": ctypes.c_double for a in "xyz" for s in ("lo", "hi")},
            **{f"box{a}{s}": ctypes.c_double for a in "xyz" for s in ("lo", "hi")}}
 
 
@@ -209,7 +210,8 @@ class Library:
 
     def extract_global(self, name: str) -> float | int:
         """A global value (``dt``, ``natoms``, ``boxxlo`` ... ``boxzhi``, the processor grid
-        ``procx``/``procy``/``procz``) or this rank's ``nlocal``/``nghost``."""
+        ``procx``/``procy``/``procz``) or this rank's ``nlocal``/``nghost`` and sub-domain
+        ``subxlo`` ... ``subzhi``."""
         ctype = GLOBALS.get(name)
         if ctype is None:
             raise RunError(f"LIGGGHTS global {name!r} is not one of {', '.join(GLOBALS)}")
