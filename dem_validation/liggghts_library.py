@@ -141,15 +141,18 @@ class Communicator:
 
     def finalize(self) -> None:
         """MPI_Finalize, once (mpirun counts a rank that exits without it as failed)."""
-        if not self._query(self._mpi.MPI_Finalized):
+        done = ctypes.c_int()
+        self._mpi.MPI_Finalized(ctypes.byref(done))
+        if not done.value:
             self._mpi.MPI_Finalize()
 
     def _handle(self, symbol: str) -> ctypes.c_void_p:
         return ctypes.c_void_p(ctypes.addressof(ctypes.c_char.in_dll(self._mpi, symbol)))
 
     def _query(self, fn) -> int:
+        """An integer MPI_Comm_* gives for MPI_COMM_WORLD."""
         value = ctypes.c_int()
-        code = fn(self._world, ctypes.byref(value)) if fn is not self._mpi.MPI_Finalized else fn(ctypes.byref(value))
+        code = fn(self._world, ctypes.byref(value))
         if code:
             raise RunError(f"{fn.__name__} failed with MPI error code {code}")
         return value.value
@@ -325,13 +328,17 @@ class Library:
         return n
 
     def _consecutive_ids_on_ranks(self) -> int:
-        n, ids = self.natoms, self.extract_atom("id")
-        total = int(self.comm.allreduce(np.array([ids.size], dtype=np.int64), "sum")[0])
-        high, low = self.comm.allreduce(np.array([ids.max(initial=0), -ids.min(initial=n + 1)], dtype=np.int64),
-                                        "max")
-        if total != n or (n and (-low != 1 or high != n)):
-            raise RunError(f"LIGGGHTS atom IDs are not 1..{n} over {self.comm.size} ranks ({total} local atoms in "
-                           f"all, IDs {-low}..{high}): gather and scatter need consecutive IDs")
+        # one MPI_MAX over [largest ID, -smallest ID, each rank's atom count in its own slot]:
+        # a collective per check, and gather and scatter check before every call
+        n, ids, comm = self.natoms, self.extract_atom("id"), self.comm
+        mine = np.zeros(2 + comm.size, dtype=np.int64)
+        mine[:2] = ids.max(initial=0), -ids.min(initial=n + 1)
+        mine[2 + comm.rank] = ids.size
+        extremes = comm.allreduce(mine, "max")
+        high, low, total = int(extremes[0]), int(-extremes[1]), int(extremes[2:].sum())
+        if total != n or (n and (low != 1 or high != n)):
+            raise RunError(f"LIGGGHTS atom IDs are not 1..{n} over {comm.size} ranks ({total} local atoms in "
+                           f"all, IDs {low}..{high}): gather and scatter need consecutive IDs")
         return n
 
     def _view(self, ptr, dtype, cols: int, what: str) -> np.ndarray:
@@ -436,7 +443,7 @@ class Liggghts:
         self.timeout = timeout
         self.np = int(np)
         self.rank_pids: list[int] = []   # the ranks' process IDs (np > 1)
-        self._process = None
+        self._process, self._conns = None, []
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(PACKAGE_ROOT), os.environ.get("PYTHONPATH", "")]))
         if self.np > 1:
             self._start_ranks(name, library, env)
@@ -593,7 +600,7 @@ class Liggghts:
                     break
                 except subprocess.TimeoutExpired:
                     continue
-        for conn in getattr(self, "_conns", []):
+        for conn in self._conns:
             conn.close()
         return code
 
