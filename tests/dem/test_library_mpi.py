@@ -139,3 +139,12 @@ def test_same_seed_on_two_ranks_gives_identical_bits(ci_case, tmp_path, monkeypa
     assert a["series"]["q_star"] == b["series"]["q_star"]
     assert a["final_grains"] == b["final_grains"]
     assert a["profiles"] == b["profiles"] and a["balance_pa"] == b["balance_pa"]
+
+
+def test_a_call_past_its_time_out_takes_every_rank_down(liggghts_binary, tmp_path):
+    lmp = Liggghts(tmp_path, "slow", timeout=2.0, np=RANKS)
+    lmp.commands(SYSTEM)
+    mpirun, ranks = lmp._process, list(lmp.rank_pids)
+    with pytest.raises(RunError, match="run 100000000 took longer than 2 s"):
+        lmp.run(100_000_000)
+    assert mpirun.poll() is not None and all(_ended(pid) for pid in ranks)
