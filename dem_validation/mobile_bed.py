@@ -13,7 +13,7 @@ On ``dem.np`` = N > 1 MPI ranks (the pour and the coupled run: ``liggghts_librar
 split across x and y only (``processors * * 1``): it is periodic and a few D wide there, while
 its height is mostly water with no grain in it, where LIGGGHTS's default grid (fewest cut faces)
 would split it and leave one rank nearly empty. Settling is chaotic, so a pour on N ranks gives
-another packing than the serial pour: N > 1 is in the settled bed's key (N = 1 keeps its key).
+another packing than the serial pour: the ranks are in the settled bed's key.
 
 All grains are spheres of one size and material; the contact is LIGGGHTS's Hertz model with
 tangential history, the case's restitution (``bed.restitution``, the LIGGGHTS input value) and
@@ -94,15 +94,14 @@ def system_commands(cfg, bed, data_file: str, dt: float) -> list[str]:
 
 def settled_step(cfg, bed):
     """The run-store step (kind ``dem-mobile-bed``) of the settled bed: keyed on the grain, the
-    contact, the box and the settling, not on the slope, the water or the coupling."""
-    from lagrangian_model import run_store
-
+    contact, the box, the settling and the MPI ranks, not on the slope, the water or the
+    coupling."""
     from .store import config_inputs, dem_step
 
     fields = ("diameter", "density", "gravity", "fluid_density", "restitution", "friction", "layers", "length",
               "width", "settle_time", "settle_damping", "seed")
     inputs = {"config": config_inputs(cfg), "bed": {name: getattr(bed, name) for name in fields},
-              "settle_speed": SETTLE_SPEED, **({"np": cfg.np} if cfg.np > 1 else {})}
+              "settle_speed": SETTLE_SPEED, "np": cfg.np}
     return dem_step("dem-mobile-bed", inputs, [])
 
 
