@@ -120,7 +120,8 @@ def test_spin_decays_at_the_stokes_rate(method):
     scene = magnus_scene(scene_from_dict({
         "grain": {"diameter": d}, "flow": {"ustar": 1e-12, "depth": 50.0},     # still water
         "initial": {"height_D": 15.0, "u_ustar": 0.0, "v_ustar": 0.0},
-        "effects": {"names": ["drag", "gravity", "added_mass"]}, "integrator": {"t_max": 100.0}}))
+        "effects": {"names": SEED}, "integrator": {"t_max": 100.0}}))   # lift is nil in still water; the
+    # seed's effects make this the program of the other magnus tests (one compilation less per method)
     model = SaltationModel(scene)
     omega0 = 200.0
     rtol = 1e-10 if method == "dopri5" else 1e-8
