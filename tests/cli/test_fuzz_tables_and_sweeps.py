@@ -226,6 +226,7 @@ def test_sweep_file_and_scheduler_fuzz(stop_at_the_blocks, capsys, tmp_path_fact
     assert not (root / "out").exists()
     if outcome == "work":     # a study that reaches its blocks is within the limits, its points valid
         study = spec.load_study(path)
+        capsys.readouterr()   # its progress line (a slow expansion) is not the next example's stderr
         assert 1 <= len(study.points) <= spec.MAX_POINTS
         if scheduler is not None:     # and a scheduler that reaches them has a scheduler's address
             address = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):([0-9]{1,5})", scheduler)
