@@ -26,6 +26,7 @@ from lagrangian_model.beds.splash import ImpactOptions
 
 from . import hertz
 from .fluid_forcing import HINDRANCES
+from .random_walk import FLUCTUATIONS
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 IMPACT_CASE = REPO_ROOT / "cases" / "dem_impact"
@@ -78,6 +79,7 @@ class DemCouplingOptions(Options):
                      description="per-atom fluid velocity and drag coefficient rewritten this often") = 1.0e-4
     hindrance: choice(HINDRANCES, "drag hindrance by the surrounding grains") = "none"
     hindrance_exponent: number(0.0, 10.0, description="Richardson-Zaki n of (1 - phi)^-n") = 3.1
+    fluctuations: choice(FLUCTUATIONS, "turbulent velocity fluctuations at the mobile bed's grains") = "none"
 
 
 class DemBedOptions(Options):
@@ -312,6 +314,7 @@ class BedloadConfig:
     drag_law: str
     hindrance: str
     hindrance_exponent: float
+    fluctuations: str           # "none" | "random_walk" (random_walk.py)
     lift_coefficient: float     # 0 when the case does not name lift
     restitution: float          # LIGGGHTS input restitution (not calibrated: grain-grain, many contacts)
     friction: float
@@ -384,7 +387,8 @@ def bedload_view(scene) -> BedloadConfig:
         diameter=scene.grain["diameter"], density=scene.grain["density"], fluid_density=scene.fluid["density"],
         viscosity=scene.fluid["viscosity"], gravity=scene.fluid["gravity"], slope=scene.flow["slope"],
         depth=scene.flow["depth"], drag_law=scene.effect_options("drag")["law"], hindrance=coupling["hindrance"],
-        hindrance_exponent=coupling["hindrance_exponent"], lift_coefficient=lift,
+        hindrance_exponent=coupling["hindrance_exponent"], fluctuations=coupling["fluctuations"],
+        lift_coefficient=lift,
         restitution=scene.bed["restitution"], friction=scene.bed["friction"], coupling_interval=coupling["interval"],
         layers=bed["layers"], length=bed["length"], width=bed["width"], settle_time=bed["settle_time"],
         settle_damping=bed["settle_damping"], cell_size=bed["cell_size"], duration=bed["duration"],

@@ -52,7 +52,7 @@ import numpy as np
 from lagrangian_model.errors import RunError
 from lagrangian_model.fluid_column import ColumnForcing, ColumnGrid, FluidColumn
 
-from . import bed_hops, fluid_forcing, mobile_bed, saltation, slab_average
+from . import bed_hops, fluid_forcing, mobile_bed, random_walk, saltation, slab_average
 from .config import saltation_design_speed
 
 MAX_COUPLING = 0.1       # coupling interval times the largest K/m
@@ -114,25 +114,44 @@ class Coupling:
         self.drag = drag_model(bed)
         self.mass = bed.density * bed.grain_volume
         self.lift = fluid_forcing.lift_factor(bed.lift_coefficient, bed.fluid_density, bed.diameter)
+        self.walk = (random_walk.RandomWalk(len(types), bed.seed) if bed.fluctuations == "random_walk" else None)
 
-    def forcing(self, x, v, u) -> tuple[ColumnForcing, np.ndarray, np.ndarray]:
+    def forcing(self, x, v, u, turbulence=None, t: float = 0.0) -> tuple[ColumnForcing, np.ndarray, np.ndarray]:
         """(the column's forcing, each grain's K in kg/s, the slab shares) for grains at ``x``
-        with velocities ``v`` (ID order) in the fluid velocity ``u`` (per cell)."""
+        with velocities ``v`` (ID order) in the fluid velocity ``u`` (per cell). With the random
+        walk and a column state ``turbulence`` (its Reynolds stress), the grains' fluctuations
+        advance to time ``t`` (s) first; without ``turbulence`` they stay as they are (zero
+        before the first interval)."""
         v = np.where(self.mobile[:, None], v, 0.0)
         w = slab_average.SlabShares(x[:, 2], self.bed.diameter, self.grid.faces)
         widths = self.grid.widths
         phi = w.solid_fraction(self.bed.grain_volume, self.area, widths)
         slip = v.copy()
         slip[:, 0] -= w.at_grains(u)
+        seen = v[:, 0]
+        if self.walk is not None:
+            if turbulence is not None:
+                above = self.mobile & (x[:, 2] > bed_surface(self.grid.faces, phi))
+                self.walk.update(t, x[:, 2], above, turbulence)
+            # the grain's drag is K (u_f + u' - v): the fluid loses beta (U - (v - u'_x)) per cell
+            slip -= self.walk.velocity
+            seen = v[:, 0] - self.walk.velocity[:, 0]
         k = self.drag.coefficient(np.linalg.norm(slip, axis=1), w.at_grains(phi))
         beta = w.drag_coefficient(k, self.area, widths)
-        u_p = w.weighted_mean(v[:, 0], k)
+        u_p = w.weighted_mean(seen, k)
         return ColumnForcing(phi, beta, u_p, np.zeros_like(phi)), k, w
 
+    def fluctuation(self) -> np.ndarray:
+        """The grains' fluid velocity fluctuations (n, 3), m/s (zeros without the random walk)."""
+        return np.zeros((self.mobile.size, 3)) if self.walk is None else self.walk.velocity
+
     def values(self, state, x, k, w) -> np.ndarray:
-        """The per-atom fluid values for LIGGGHTS: u_f over the grain's cells, K, and U at z +- D/2 for lift."""
+        """The per-atom fluid values for LIGGGHTS: u_f over the grain's cells plus the grain's
+        fluctuation u', K, and U at z +- D/2 for lift."""
         out = np.zeros((len(x), len(fluid_forcing.COLUMNS)))
         out[:, fluid_forcing.UX] = w.at_grains(state.u)
+        if self.walk is not None:
+            out[:, fluid_forcing.UX:fluid_forcing.UZ + 1] += self.walk.velocity
         out[:, fluid_forcing.K] = k
         if self.lift:
             r = 0.5 * self.bed.diameter
@@ -189,7 +208,7 @@ def run(cfg, bed, workdir: Path) -> dict:
         tracker = bed_hops.HopTracker(coupling.mobile, d, length, width, interval)
         dem_time, t_loop = 0.0, time.perf_counter()
         for n in range(intervals):
-            forcing, k, w = coupling.forcing(x, v, state.u)
+            forcing, k, w = coupling.forcing(x, v, state.u, state, n * interval)
             check_coupling(k[coupling.mobile], mass, interval)
             fluid_forcing.check_relaxation(k[coupling.mobile], mass, dt)
             old = state
@@ -209,7 +228,10 @@ def run(cfg, bed, workdir: Path) -> dict:
                 wm = w.subset(coupling.mobile)
                 phi_m = wm.solid_fraction(bed.grain_volume, area, grid.widths)
                 km = k[coupling.mobile]
-                drag_m = wm.band_sum(km[:, None] * wm.weights * (state.u[wm.cells] - v[coupling.mobile, 0, None]))
+                slip_m = state.u[wm.cells] - v[coupling.mobile, 0, None]
+                if coupling.walk is not None:
+                    slip_m = slip_m + coupling.walk.velocity[coupling.mobile, 0, None]
+                drag_m = wm.band_sum(km[:, None] * wm.weights * slip_m)
                 per_cell = drag_m / area + phi_m * weight_along * grid.widths   # Pa per cell
                 tau_p = np.concatenate([np.cumsum(per_cell[::-1])[::-1], [0.0]])
                 fixed_drag = float((k[~coupling.mobile] * values[~coupling.mobile, fluid_forcing.UX]).sum())
@@ -267,6 +289,8 @@ def run(cfg, bed, workdir: Path) -> dict:
                      "tau_f_pa": mean["tau_f"].tolist(), "tau_p_pa": mean["tau_p"].tolist()},
         "hops": {**hops, "ustar_m_s": ustar, "flights": len(tracker.flights)},
         "final_grains": {"x_m": x.tolist(), "v_m_s": v.tolist(), "type": types.tolist(), "radius_m": 0.5 * d},
+        "fluctuations": {"model": bed.fluctuations,
+                         **(coupling.walk.summary() if coupling.walk is not None else {})},
         "balance_pa": {"driving": mean["drive"], "momentum_rate": rate, "tau_f_bottom": mean["tau_f_bottom"],
                        "tau_p_bottom": mean["tau_p_bottom"],
                        "residual": mean["drive"] - rate - mean["tau_f_bottom"] - mean["tau_p_bottom"]},

@@ -10,7 +10,7 @@ HELP = ("pour and settle a mobile bed in a bi-periodic box, drive it with a two-
         "(LIGGGHTS through its library) and report Q*(t), its steady mean, the profiles and the Shields number")
 
 OPTIONS = {"--duration": "dem.bed.duration", "--average-from": "dem.bed.average_from", "--slope": "flow.slope",
-           "--seed": "run.seed"}
+           "--seed": "run.seed", "--fluctuations": "dem.coupling.fluctuations"}
 
 
 def add_arguments(parser) -> None:
@@ -22,6 +22,8 @@ def add_arguments(parser) -> None:
                         help="steady means from this time, s (default: dem.bed)")
     parser.add_argument("--slope", type=float, default=None, help="bed slope, rad (default: flow.slope)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the bed (default: run.seed)")
+    parser.add_argument("--fluctuations", default=None,
+                        help="turbulent fluctuations at the grains: none | random_walk (default: dem.coupling)")
 
 
 def bedload_laws(shields: float) -> dict:
