@@ -14,6 +14,14 @@ After Maurin et al. (2015) (YADE's HydroForceEngine with a 1-D mixing-length flu
 4. scatter each grain's u_f (the volume-share mean of the new U over its cells) and K into the
    per-atom fluid fix: LIGGGHTS applies K (u_f - v) with the current v at every DEM step.
 
+With ``dem.coupling.fluctuations = "random_walk"`` (``random_walk.py``, after Maurin et al. 2015)
+each mobile grain above the bed surface carries a turbulent fluid velocity fluctuation u' drawn
+from the column's Reynolds stress and held an eddy lifetime: step 2 evaluates K at the slip
+u_f + u' - v, the column's sink uses the grains' velocity less u'_x (so that beta (U - u_p) per
+cell is the streamwise drag the grains get, and the box's momentum balance still closes), and
+step 4 writes u_f + u' (all three components) into LIGGGHTS. The draws advance at the start of
+each interval, from the column state of the interval before.
+
 The fixed bottom grains take part in phi and beta (u_p = 0): they are the fluid's roughness. The
 grains carry their full weight along the slope and their submerged weight normal to it
 (``fluid_forcing.hydrostatic_gravity_command``); the fluid is driven by rho g sin(slope).
@@ -39,7 +47,8 @@ bottom (tau_f at the bottom face plus the drag on the fixed grains) + the contac
 grains put on the fixed grains (LIGGGHTS ``fix freeze``), per unit bed area; the hops of the mobile grains over
 the window (``bed_hops``: length, height, duration and speed over U* = sqrt(rho g h S / rho), the
 friction velocity of ``shields_depth``); the grains at the end (``final_grains``); and the wall time
-of the transport (``timing_s``): in LIGGGHTS (its runs and the transfers) and in the coupling (the rest).
+of the transport (``timing_s``): in LIGGGHTS (its runs and the transfers) and in the coupling (the rest);
+``fluctuations``: the model and, for the random walk, its draws and their mean moments over u*^2.
 """
 from __future__ import annotations
 
