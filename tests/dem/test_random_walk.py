@@ -79,7 +79,7 @@ def test_fluctuations_are_held_an_eddy_lifetime_and_kept_off_the_bed():
     assert not np.array_equal(random_walk.RandomWalk(4, seed=4).update(0.0, z, above, state), first)
 
 
-def test_no_reynolds_stress_gives_the_coupling_of_none_bit_for_bit(tmp_path):
+def test_no_reynolds_stress_gives_the_coupling_of_none_bit_for_bit():
     """The random walk in a laminar column (R_xz = 0: every fluctuation zero) writes the same per-atom
     values and column forcing as "none"; with stress it changes them and its sink stays the drag."""
     _, bed = load_bedload_case(CI_CASE)
@@ -89,7 +89,8 @@ def test_no_reynolds_stress_gives_the_coupling_of_none_bit_for_bit(tmp_path):
     # three fixed grains and a mobile one among them make the bed (phi above 0.3 up to ~0.9 D),
     # a mobile grain high above it
     types = np.array([mobile_bed.FIXED] * 3 + [mobile_bed.MOBILE] * 2)
-    x = np.array([[0.0, 0.0, 0.5 * d], [d, 0.0, 0.5 * d], [0.0, d, 0.5 * d], [d, d, 0.6 * d], [1.5 * d, 0.5 * d, 6.3 * d]])
+    x = np.array([[0.0, 0.0, 0.5 * d], [d, 0.0, 0.5 * d], [0.0, d, 0.5 * d], [d, d, 0.6 * d],
+                  [1.5 * d, 0.5 * d, 6.3 * d]])
     v = np.zeros((5, 3))
     v[3:] = [[0.01, 0.0, -0.002], [0.2, 0.01, 0.03]]
     area = 4.0 * d * d
