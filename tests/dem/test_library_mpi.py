@@ -4,7 +4,6 @@ error as one RunError naming the command with no rank left running, and the CI m
 ranks: no grain lost, the momentum balance closed as at np = 1, the same bits twice."""
 from __future__ import annotations
 
-import dataclasses
 import os
 
 import numpy as np
@@ -16,6 +15,7 @@ from dem_validation.liggghts_library import Liggghts
 from lagrangian_model.errors import RunError
 from support import CASES
 from test_liggghts_library import POSITIONS, SYSTEM
+from test_two_way import assert_twice_the_same_bits
 
 pytestmark = pytest.mark.liggghts
 
@@ -127,18 +127,7 @@ def test_the_ci_bed_on_two_ranks_loses_no_grain_and_closes_its_momentum_balance(
 
 
 def test_same_seed_on_two_ranks_gives_identical_bits(ci_case, tmp_path, monkeypatch):
-    """Pour, settle and transport twice on 2 ranks, each in a run store of its own."""
-    cfg, bed = ci_case
-    short = dataclasses.replace(bed, duration=0.016, average_from=0.0)
-    runs = []
-    for name in ("a", "b"):
-        monkeypatch.setenv("SALTATION_RUNS", str(tmp_path / f"runs_{name}"))
-        runs.append(two_way.run(cfg, short, tmp_path / name))
-    a, b = runs
-    assert a["bed_surface_start_m"] == b["bed_surface_start_m"]
-    assert a["series"]["q_star"] == b["series"]["q_star"]
-    assert a["final_grains"] == b["final_grains"]
-    assert a["profiles"] == b["profiles"] and a["balance_pa"] == b["balance_pa"]
+    assert_twice_the_same_bits(*ci_case, tmp_path, monkeypatch)   # ci_case is on 2 ranks
 
 
 def test_a_call_past_its_time_out_takes_every_rank_down(liggghts_binary, tmp_path):

@@ -143,9 +143,9 @@ def test_profiles_and_transport_have_their_shapes(ci_run):
     assert ci_run["shields_depth"] > 0.0   # below shields only once the fluid is steady (not in 0.3 s)
 
 
-def test_same_seed_gives_identical_bits(ci_case, tmp_path, monkeypatch):
-    """Pour, settle and transport twice, each in a run store of its own (nothing reused)."""
-    cfg, bed = ci_case
+def assert_twice_the_same_bits(cfg, bed, tmp_path, monkeypatch) -> None:
+    """Pour, settle and transport ``bed`` twice for 0.016 s, each in a run store of its own
+    (nothing reused), and check that the two runs are the same bits."""
     short = dataclasses.replace(bed, duration=0.016, average_from=0.0)
     runs = []
     for name in ("a", "b"):
@@ -154,7 +154,12 @@ def test_same_seed_gives_identical_bits(ci_case, tmp_path, monkeypatch):
     a, b = runs
     assert a["bed_surface_start_m"] == b["bed_surface_start_m"]
     assert a["series"]["q_star"] == b["series"]["q_star"]
+    assert a["final_grains"] == b["final_grains"]
     assert a["profiles"] == b["profiles"] and a["balance_pa"] == b["balance_pa"]
+
+
+def test_same_seed_gives_identical_bits(ci_case, tmp_path, monkeypatch):
+    assert_twice_the_same_bits(*ci_case, tmp_path, monkeypatch)
 
 
 def test_a_long_coupling_interval_is_refused_naming_its_key():
