@@ -10,9 +10,9 @@ the faces):
     u'_z = u* r1,   u'_y = u* r2,   u'_x = u* (r3 - r1),   r1, r2, r3 independent N(0, 1),
 
 so <u'_x u'_z> = -u*^2 = -R_xz / rho (the Reynolds stress the column's closure carries), rms
-u'_z = rms u'_y = u* and rms u'_x = sqrt(2) u* (the streamwise fluctuation about twice as
-energetic as the wall-normal one, as Nezu (1977) measured; the choice of YADE's
-HydroForceEngine). The draw is held for an eddy lifetime t_e = l_m / u*, with the mixing
+u'_z = rms u'_y = u* and rms u'_x = sqrt(2) u* (the streamwise fluctuation twice as energetic
+as the wall-normal one: the choice of YADE's HydroForceEngine; Nezu & Nakagawa's (1993)
+intensities 2.30 and 1.27 U* give 3.3 near the bed). The draw is held for an eddy lifetime t_e = l_m / u*, with the mixing
 length l_m = sqrt(nu_t / |dU/dz|) and u* = sqrt(nu_t |dU/dz|): t_e = nu_t / u*^2 (= 1/|dU/dz|
 in the mixing-length closure), evaluated where the grain is when it draws, and redrawn when it
 expires. A grain below the bed surface carries none (its fluctuation is dropped the interval it
