@@ -24,10 +24,12 @@ REPO = Path(__file__).resolve().parents[2]
 RUN4 = REPO / "cases" / "lee_hsu_run4"
 CI_SWEEP = REPO / "cases" / "sweep_run4_stage.toml"
 # 2 points x 4 grains x 1001 hops, one grain per block: 8 blocks of ~0.2-0.5 s each
+# blocks long enough (about 0.5 s each) that an interrupt sent when the first is stored finds
+# others still running; at 1000 hops a block took 0.07 s and a whole sweep could end first
 LONGER = f"""case = "{RUN4}"
-block_hops = 1001
+block_hops = 8001
 [set]
-"run.hops" = 1000
+"run.hops" = 8000
 "run.grains" = 4
 [grid]
 "transport.ustar_ratio" = [1.5, 2.0]
