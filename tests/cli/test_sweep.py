@@ -36,11 +36,19 @@ block_hops = 8001
 """
 
 
+def _interruptible():
+    """In the child before it starts: SIGINT at its default, so that Python turns it into
+    KeyboardInterrupt there (an ignored SIGINT would be inherited, and a Python started with
+    SIGINT ignored keeps ignoring it: Ctrl-C would do nothing)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def saltation(*argv, store: Path, **kwargs):
-    """The command line in a new process with its own run store."""
+    """The command line in a new process with its own run store, interruptible by SIGINT."""
     env = dict(os.environ, SALTATION_RUNS=str(store))
     return subprocess.Popen([sys.executable, "-m", "scripts.cli", *map(str, argv)], cwd=REPO, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_interruptible, **kwargs)
 
 
 def finished(proc, timeout=300):
@@ -131,9 +139,10 @@ def test_an_interrupted_sweep_resumes_from_what_is_done(longer, tmp_path):
     deadline = time.monotonic() + 240
     while stored_blocks(store) == 0 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.1)
+    stored_when_sent = stored_blocks(store)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, (f"{stored_when_sent} of 8 blocks stored when SIGINT was sent", err)
     assert not (tmp_path / "out").exists()
     done = stored_blocks(store)
     assert 1 <= done < 8, "interrupted with some blocks done and some not"
