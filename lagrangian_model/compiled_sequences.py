@@ -24,7 +24,7 @@ call per hop): the same rules, in one compiled call that advances M grains by up
   (every hop's flight) and time resting are summed per grain.
 - Each grain draws from its own random stream (``random_streams``) and is advanced by one
   thread, so the results do not depend on the number of threads or on how a run is cut into
-  calls (blocks of grains on Python threads, ``grain_threads``).
+  calls (``numba.prange`` over grains).
 - Each hop is integrated from x = 0 (the error control then does not depend on how far
   downstream the grain is); the grain's position is kept apart.
 - Optional outputs, all of bounded size: per-hop records (``hop_record``) of the hops of one call, and the
@@ -47,7 +47,6 @@ from . import hop_quantities as hq
 from .bed_exchange import SALTATION, SUB_GRAIN, TRAPPED, draw_rest, exchange_parameters, hop_kind
 from .beds.base import launch_impulse
 from .errors import InputError, IntegrationError
-from .grain_threads import run_blocks
 from .hop_quantities import N_QUANTITIES, hop_values
 from .hop_quantities import NAMES as QUANTITIES  # noqa: F401  (the order of the G_MEAN, G_M2 entries)
 from .hop_record import (H_ALPHA, H_BY_BED, H_DURATION, H_IMPACT_U, H_IMPACT_V, H_INDEX, H_KIND,  # noqa: F401
@@ -219,13 +218,12 @@ def advance_grain(p, cfg, bp, bx, initial, scales, g, rng, target, records, firs
             g[G_FRESH] = 1.0
 
 
-@per_program(nogil=True)
+@per_program(parallel=True)
 def advance_grains(p, cfg, bp, bx, initial, scales, grains, rngs, target, records, first,
-                   traj_first, counts_first, traj_last, counts_last, index_last, start, stop):
-    """Advance the grains in rows ``start`` .. ``stop - 1`` of ``grains`` (streams ``rngs``) to
-    ``target`` hops (a block of :mod:`lagrangian_model.grain_threads`); grain 0's hops are
-    recorded into the trajectory windows if they have rows."""
-    for g in range(start, stop):
+                   traj_first, counts_first, traj_last, counts_last, index_last):
+    """Advance every grain (rows of ``grains``, streams ``rngs``) to ``target`` hops, in parallel;
+    grain 0's hops are recorded into the trajectory windows if they have rows."""
+    for g in numba.prange(grains.shape[0]):
         work = new_work()
         res = np.zeros(N_RESULT_FIXED + N_STATE)
         rows = traj_first.shape[1] if g == 0 else 0
@@ -322,15 +320,15 @@ def simulate(model, n_hops: int, seed: int, grains: int = 1, threads: int | None
     index_last = np.full(len(traj_last), -1, np.int64)
     all_records = np.zeros((grains, n_hops + 1, N_RECORD)) if keep_records else None
     total = n_hops + 1
+    numba.set_num_threads(threads)
     done, per_call, seconds = 0, 0, 0.0
     per_call = max(1, min(total, 2000 // grains))
     while done < total:
         target = min(total, done + per_call)
         records = np.zeros((grains, target - done if keep_records else 0, N_RECORD))
         t0 = time.perf_counter()
-        run_blocks(lambda start, stop: program.module.advance_grains(
-            model.params, cfg, bp, bx, initial, scales, state, rngs, target, records, first,
-            traj_first, counts_first, traj_last, counts_last, index_last, start, stop), grains, threads)
+        program.module.advance_grains(model.params, cfg, bp, bx, initial, scales, state, rngs, target, records, first,
+                                      traj_first, counts_first, traj_last, counts_last, index_last)
         elapsed = time.perf_counter() - t0
         seconds += elapsed
         if keep_records:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from . import program as programs
@@ -10,7 +11,6 @@ from . import rhs_builder
 from .beds import make_bed
 from .effects import build_effects
 from .errors import IntegrationError, InputError
-from .grain_threads import run_blocks
 from .hop_record import Hop, hop_from_result
 from .integrators import INTEGRATORS, SCIPY_METHODS, core, status_text
 from .profiles import LogLawProfile, Profile
@@ -151,13 +151,9 @@ class SaltationModel:
         """First hops of many grains in one compiled call (``threads`` in parallel); result rows
         as in ``core``."""
         method = method or self._compiled_method()
-        module = self.compiled(method).module
-        states = np.ascontiguousarray(states, dtype=float)
-        cfg = self.config(method, rtol, dt)
-        out = np.zeros((len(states), core.N_RESULT_FIXED + self.n_state))
-        run_blocks(lambda start, stop: module.first_hops(self.params, states, cfg, start, stop, out), len(states),
-                   threads)
-        return out
+        numba.set_num_threads(threads)
+        return self.compiled(method).module.first_hops(self.params, np.ascontiguousarray(states, dtype=float),
+                                                       self.config(method, rtol, dt))
 
     @staticmethod
     def _raise_on_failure(res, method):

@@ -63,7 +63,7 @@ def _compiled_source(func) -> str:
     body = [ln for ln in lines if not ln.startswith("@per_program")]
     opts = func.per_program
     extra = ', inline="always"' if opts["inline"] else ""
-    extra += ", nogil=True" if opts["nogil"] else ""
+    extra += ", parallel=True" if opts["parallel"] else ""
     return f'@numba.njit(cache=CACHE, error_model="numpy"{extra})\n' + "\n".join(body) + "\n"
 
 

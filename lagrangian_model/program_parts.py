@@ -30,12 +30,11 @@ N_SWITCH = 0  # placeholder; each program defines its own
 N_HEIGHT_SWITCHES = 0  # placeholder; each program defines its own
 
 
-def per_program(func=None, *, inline: bool = False, nogil: bool = False):
+def per_program(func=None, *, inline: bool = False, parallel: bool = False):
     """Mark ``func`` for copying into every program (``inline``: numba ``inline="always"``;
-    ``nogil``: compiled with ``nogil=True``, for loops that Python threads run side by side,
-    ``grain_threads``)."""
+    ``parallel``: compiled with ``parallel=True``, for ``numba.prange`` loops)."""
     def mark(f):
-        f.per_program = {"inline": inline, "nogil": nogil}
+        f.per_program = {"inline": inline, "parallel": parallel}
         return f
     return mark(func) if func is not None else mark
 

@@ -532,11 +532,13 @@ def hop_refined(p, s0, cfg, traj, work, res):
     cfg[DT] = dt0
 
 
-@per_program(nogil=True)
-def first_hops(p, states, cfg, start, stop, out):
-    """First hops of the grains in rows ``start`` .. ``stop - 1`` of ``states``, one result row
-    each into the same rows of ``out`` (a block of :mod:`lagrangian_model.grain_threads`)."""
-    traj = np.zeros((0, 1 + N_STATE))
-    for i in range(start, stop):
+@per_program(parallel=True)
+def first_hops(p, states, cfg):
+    """First hops of many grains (rows of ``states``) in one call, in parallel; one result row each."""
+    n = states.shape[0]
+    out = np.zeros((n, N_RESULT_FIXED + N_STATE))
+    for i in numba.prange(n):
         work = new_work()
+        traj = np.zeros((0, 1 + N_STATE))
         hop_refined(p, states[i], cfg.copy(), traj, work, out[i])
+    return out
