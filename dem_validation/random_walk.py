@@ -12,9 +12,9 @@ the faces):
 so <u'_x u'_z> = -u*^2 = -R_xz / rho (the Reynolds stress the column's closure carries), rms
 u'_z = rms u'_y = u* and rms u'_x = sqrt(2) u* (the streamwise fluctuation twice as energetic
 as the wall-normal one: the choice of YADE's HydroForceEngine; Nezu & Nakagawa's (1993)
-intensities 2.30 and 1.27 U* give 3.3 near the bed). The draw is held for an eddy lifetime t_e = l_m / u*, with the mixing
-length l_m = sqrt(nu_t / |dU/dz|) and u* = sqrt(nu_t |dU/dz|): t_e = nu_t / u*^2 (= 1/|dU/dz|
-in the mixing-length closure), evaluated where the grain is when it draws, and redrawn when it
+intensities 2.30 and 1.27 U* give 3.3 near the bed). The draw is held for an eddy lifetime
+t_e = l_m / u*, with the mixing length l_m = sqrt(nu_t / |dU/dz|) and u* = sqrt(nu_t |dU/dz|):
+t_e = nu_t / u*^2 (= 1/|dU/dz| in the mixing-length closure), evaluated where the grain is when it draws, and redrawn when it
 expires. A grain below the bed surface carries none (its fluctuation is dropped the interval it
 sinks below, and it draws anew the interval it rises above); where R_xz = 0 (the free surface)
 it draws none and tries again the next interval. Draws happen at coupling intervals only: a
@@ -70,9 +70,9 @@ class RandomWalk:
         due = np.flatnonzero(above & (self.expires <= t))
         if due.size:
             u2_faces, nu_t_faces = reynolds_stress(state)
-            faces = state.grid.faces
-            u2 = np.interp(np.asarray(z, dtype=float)[due], faces, u2_faces)
-            nu_t = np.interp(np.asarray(z, dtype=float)[due], faces, nu_t_faces)
+            faces, z_due = state.grid.faces, np.asarray(z, dtype=float)[due]
+            u2 = np.interp(z_due, faces, u2_faces)
+            nu_t = np.interp(z_due, faces, nu_t_faces)
             live = u2 > 0.0
             ustar = np.sqrt(np.where(live, u2, 0.0))
             self.velocity[due] = draw(self.rng, ustar)

@@ -124,6 +124,7 @@ class Coupling:
         self.mass = bed.density * bed.grain_volume
         self.lift = fluid_forcing.lift_factor(bed.lift_coefficient, bed.fluid_density, bed.diameter)
         self.walk = (random_walk.RandomWalk(len(types), bed.seed) if bed.fluctuations == "random_walk" else None)
+        self._still = np.zeros((len(types), 3))   # the fluctuations without the random walk
 
     def forcing(self, x, v, u, turbulence=None, t: float = 0.0) -> tuple[ColumnForcing, np.ndarray, np.ndarray]:
         """(the column's forcing, each grain's K in kg/s, the slab shares) for grains at ``x``
@@ -137,14 +138,13 @@ class Coupling:
         phi = w.solid_fraction(self.bed.grain_volume, self.area, widths)
         slip = v.copy()
         slip[:, 0] -= w.at_grains(u)
-        seen = v[:, 0]
-        if self.walk is not None:
-            if turbulence is not None:
-                above = self.mobile & (x[:, 2] > bed_surface(self.grid.faces, phi))
-                self.walk.update(t, x[:, 2], above, turbulence)
-            # the grain's drag is K (u_f + u' - v): the fluid loses beta (U - (v - u'_x)) per cell
-            slip -= self.walk.velocity
-            seen = v[:, 0] - self.walk.velocity[:, 0]
+        if self.walk is not None and turbulence is not None:
+            above = self.mobile & (x[:, 2] > bed_surface(self.grid.faces, phi))
+            self.walk.update(t, x[:, 2], above, turbulence)
+        # the grain's drag is K (u_f + u' - v): the fluid loses beta (U - (v - u'_x)) per cell
+        u_prime = self.fluctuation()
+        slip -= u_prime
+        seen = v[:, 0] - u_prime[:, 0]
         k = self.drag.coefficient(np.linalg.norm(slip, axis=1), w.at_grains(phi))
         beta = w.drag_coefficient(k, self.area, widths)
         u_p = w.weighted_mean(seen, k)
@@ -152,15 +152,14 @@ class Coupling:
 
     def fluctuation(self) -> np.ndarray:
         """The grains' fluid velocity fluctuations (n, 3), m/s (zeros without the random walk)."""
-        return np.zeros((self.mobile.size, 3)) if self.walk is None else self.walk.velocity
+        return self._still if self.walk is None else self.walk.velocity
 
     def values(self, state, x, k, w) -> np.ndarray:
         """The per-atom fluid values for LIGGGHTS: u_f over the grain's cells plus the grain's
         fluctuation u', K, and U at z +- D/2 for lift."""
         out = np.zeros((len(x), len(fluid_forcing.COLUMNS)))
         out[:, fluid_forcing.UX] = w.at_grains(state.u)
-        if self.walk is not None:
-            out[:, fluid_forcing.UX:fluid_forcing.UZ + 1] += self.walk.velocity
+        out[:, fluid_forcing.UX:fluid_forcing.UZ + 1] += self.fluctuation()
         out[:, fluid_forcing.K] = k
         if self.lift:
             r = 0.5 * self.bed.diameter
@@ -237,9 +236,8 @@ def run(cfg, bed, workdir: Path) -> dict:
                 wm = w.subset(coupling.mobile)
                 phi_m = wm.solid_fraction(bed.grain_volume, area, grid.widths)
                 km = k[coupling.mobile]
-                slip_m = state.u[wm.cells] - v[coupling.mobile, 0, None]
-                if coupling.walk is not None:
-                    slip_m = slip_m + coupling.walk.velocity[coupling.mobile, 0, None]
+                u_prime = coupling.fluctuation()[coupling.mobile, 0, None]
+                slip_m = state.u[wm.cells] - v[coupling.mobile, 0, None] + u_prime
                 drag_m = wm.band_sum(km[:, None] * wm.weights * slip_m)
                 per_cell = drag_m / area + phi_m * weight_along * grid.widths   # Pa per cell
                 tau_p = np.concatenate([np.cumsum(per_cell[::-1])[::-1], [0.0]])
