@@ -600,6 +600,12 @@ class Liggghts:
                     break
                 except subprocess.TimeoutExpired:
                     continue
+        if self.np > 1:   # a rank can outlive mpirun by a moment: take the whole group down, wait for it
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(process.pid, signal.SIGKILL)
+            deadline = time.monotonic() + 10.0
+            while not all(_exited(pid) for pid in self.rank_pids) and time.monotonic() < deadline:
+                time.sleep(0.05)
         for conn in self._conns:
             conn.close()
         return code
@@ -615,6 +621,15 @@ class Liggghts:
         if method == "batch":
             return "batch [" + ", ".join(Liggghts._describe(m, a) for m, a in args[0]) + "]"
         return method
+
+
+def _exited(pid: int) -> bool:
+    """The process has ended (gone, or a zombie its new parent has not reaped yet)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except (FileNotFoundError, ProcessLookupError):
+        return True
 
 
 def failed_command(log: Path) -> str | None:

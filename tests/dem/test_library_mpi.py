@@ -11,7 +11,7 @@ import pytest
 
 from dem_validation import two_way
 from dem_validation.config import load_bedload_case
-from dem_validation.liggghts_library import Liggghts
+from dem_validation.liggghts_library import Liggghts, _exited
 from lagrangian_model.errors import RunError
 from support import CASES
 from test_liggghts_library import POSITIONS, SYSTEM
@@ -20,15 +20,6 @@ from test_two_way import assert_twice_the_same_bits
 pytestmark = pytest.mark.liggghts
 
 RANKS = 2
-
-
-def _ended(pid: int) -> bool:
-    """The process has exited (gone, or a zombie waiting for its new parent to reap it)."""
-    try:
-        with open(f"/proc/{pid}/stat") as stat:
-            return stat.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
-    except FileNotFoundError:
-        return True
 
 
 @pytest.fixture
@@ -77,13 +68,13 @@ def test_gaps_in_the_atom_ids_are_refused_on_every_rank(session):
 
 def test_a_bad_command_on_the_ranks_is_one_run_error_and_no_rank_is_left(session):
     mpirun, ranks = session._process, list(session.rank_pids)
-    assert len(ranks) == RANKS and all(not _ended(pid) for pid in ranks)
+    assert len(ranks) == RANKS and all(not _exited(pid) for pid in ranks)
     with pytest.raises(RunError) as err:
         session.command("fix broken all addforce 1.0")
     message = str(err.value)
     assert "'fix broken all addforce 1.0'" in message and "ERROR: Illegal fix addforce command" in message
     assert str(session.screen) in message and "\n" not in message
-    assert mpirun.poll() is not None and all(_ended(pid) for pid in ranks)
+    assert mpirun.poll() is not None and all(_exited(pid) for pid in ranks)
     with pytest.raises(RunError, match="closed"):
         session.run(1)
 
@@ -97,7 +88,7 @@ def test_sessions_on_ranks_leave_no_process_or_file_open(liggghts_binary, tmp_pa
         pids += [lmp._process.pid, *lmp.rank_pids]
         lmp.close()
         lmp.close()   # idempotent
-    assert all(_ended(pid) for pid in pids)
+    assert all(_exited(pid) for pid in pids)
     assert len(os.listdir("/proc/self/fd")) == before
 
 
@@ -136,4 +127,4 @@ def test_a_call_past_its_time_out_takes_every_rank_down(liggghts_binary, tmp_pat
     mpirun, ranks = lmp._process, list(lmp.rank_pids)
     with pytest.raises(RunError, match="run 100000000 took longer than 2 s"):
         lmp.run(100_000_000)
-    assert mpirun.poll() is not None and all(_ended(pid) for pid in ranks)
+    assert mpirun.poll() is not None and all(_exited(pid) for pid in ranks)
